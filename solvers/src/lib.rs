@@ -1,0 +1,47 @@
+//! Real-time contact force distribution for multifingered grasps.
+//!
+//! Given contacts on an object ([`Grasp`]) and the resultant wrench the contacts must apply, find
+//! contact forces inside every friction cone that produce that wrench with the least overall
+//! magnitude σ ([`Magnitude`]), and say how close to optimal they are. The method of
+//! Y. Zheng, "Real-time contact force distribution using a polytope hierarchy in the grasp wrench
+//! set" (Robotics and Autonomous Systems 99, 2018) reduces this to shooting a ray along the
+//! wrench to the boundary of the grasp wrench set `W`; everything here is built on `W`'s
+//! closed-form support function ([`oracle`]).
+//!
+//! * [`model`] — contacts, friction cones, magnitudes, scaled wrench coordinates.
+//! * [`oracle`] — the support function of `W` and its support points with their forces.
+//! * [`verify`] — recompute residual, cone violation and σ from any solver's forces.
+//! * [`solver`] — the prepare-once / solve-many interface and the registry of methods.
+//! * [`socp`] — the reference SOCP (clarabel).
+//! * [`random`] — seeded force-closure grasps and wrench directions.
+//!
+//! ```
+//! use grasp_solvers::{Contact, ForceDistributor, Grasp, Magnitude, PreparedGrasp, Socp, Wrench};
+//!
+//! // Two soft fingers pinching along x.
+//! let grasp = Grasp::new(vec![
+//!     Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.02)?,
+//!     Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.02)?,
+//! ])?;
+//! let mut socp = Socp::default().prepare(&grasp, Magnitude::NormalSum)?;
+//! // Hold a unit force along z: each finger needs a normal force of 1 (μ = 0.5).
+//! let solution = socp.solve(&Wrench::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0))?;
+//! assert!((solution.sigma.unwrap() - 2.0).abs() < 1e-6);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+pub mod io;
+pub mod model;
+pub mod oracle;
+pub mod random;
+pub mod socp;
+pub mod solution;
+pub mod solver;
+pub mod verify;
+
+pub use model::{Contact, ContactForce, Grasp, GraspError, Magnitude, Wrench, WrenchFrame};
+pub use oracle::{SupportOracle, SupportPoint, WrenchSet};
+pub use socp::{Socp, SocpSettings};
+pub use solution::{Solution, SolverError, Status};
+pub use solver::{CommonSettings, ForceDistributor, PreparedGrasp, SolverChoice, SolverKind};
+pub use verify::{Verification, verify};

@@ -1,0 +1,303 @@
+//! The support oracle of the grasp wrench set `W`, in closed form.
+//!
+//! `W` is the set of wrenches the grasp can apply with overall magnitude σ ≤ 1 (method.md §2).
+//! With `K_i = { f ∈ F_i : ‖f_i‖ ≤ 1 }` the unit force set of contact i,
+//!
+//! ```text
+//!     (4a) sum:  W = conv( ∪_i G_i K_i )          h_W(u) = max_i h_{K_i}(G_iᵀu)
+//!     (4b) max:  W = G_1 K_1 ⊕ … ⊕ G_m K_m        h_W(u) = Σ_i h_{K_i}(G_iᵀu)
+//! ```
+//!
+//! and each `h_{K_i}` has a closed form (method.md §3). With `c = G_iᵀu`:
+//!
+//! * (3a) `ρ = sqrt(μ²(c2² + c3²) + μ_s² c4²)`, `h = max(0, c1 + ρ)`, maximizer
+//!   `f = [1, μ²c2/ρ, μ²c3/ρ, μ_s²c4/ρ]` on the cap `f1 = 1` (or `f = 0` when `h = 0`).
+//! * (3b) with `x = (f1, f2, f3, μ f4/μ_s)` the set is the circular cone `‖x₂₃₄‖ ≤ μ x1` cut by the
+//!   unit ball; with `a = c1`, `c' = (c2, c3, c4 μ_s/μ)`, `b = ‖c'‖`: inside the cone (`b ≤ μa`)
+//!   `h = sqrt(a² + b²)`; in the polar cone (`a + μb ≤ 0`) `h = 0`; otherwise on the rim
+//!   `h = (a + μb)/sqrt(1 + μ²)`.
+//!
+//! A [`SupportPoint`] keeps the contact forces that produce it (σ ≤ 1): a non-negative combination
+//! `Σ λ_j s_j = d` of support points is balanced exactly by `Σ λ_j f^(j)`, with σ ≤ Σ λ_j. That is
+//! how every oracle-based solver recovers forces.
+//!
+//! Everything here is in the scaled wrench coordinates of [`WrenchFrame`](crate::WrenchFrame):
+//! positions `(p − c)/L`, spin components `g4 = f4/L`, `μ_s' = μ_s/L`. One call costs O(m) and
+//! does not allocate.
+
+use nalgebra::Vector4;
+
+use crate::model::{ContactForce, ContactMap, Grasp, Magnitude, Wrench, contact_map};
+
+/// A compact convex set in wrench space, known through its support function.
+pub trait SupportOracle {
+    /// Number of contacts whose forces a support point carries.
+    fn contact_count(&self) -> usize;
+    /// `h(u) = max_{w ∈ W} uᵀw`.
+    fn support_value(&self, direction: &Wrench) -> f64;
+    /// The maximizer of `uᵀw` with the contact forces that produce it, written into `out`
+    /// (which must come from [`SupportPoint::new`] with this oracle's contact count).
+    fn support(&self, direction: &Wrench, out: &mut SupportPoint);
+}
+
+/// A point of `W` on its boundary in some direction, with the forces that produce it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SupportPoint {
+    /// The support value `h_W(u)` of the direction that produced this point.
+    pub value: f64,
+    /// The wrench `s = Σ_i G_i f_i` (scaled coordinates).
+    pub wrench: Wrench,
+    /// The per-contact forces `[f1, f2, f3, g4]` (scaled spin), with σ(forces) ≤ 1.
+    pub forces: Vec<[f64; 4]>,
+}
+
+impl SupportPoint {
+    /// A zeroed support point for a grasp of `contacts` contacts.
+    pub fn new(contacts: usize) -> SupportPoint {
+        SupportPoint {
+            value: 0.0,
+            wrench: Wrench::zeros(),
+            forces: vec![[0.0; 4]; contacts],
+        }
+    }
+}
+
+/// One contact in scaled coordinates, with the constants its support function needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScaledContact {
+    /// Contact map on the scaled position; its spin column is `n`, acting on `g4 = f4/L`.
+    pub map: ContactMap,
+    /// Tangential friction μ.
+    pub mu: f64,
+    /// Scaled torsional friction `μ_s/L`.
+    pub mu_spin: f64,
+}
+
+impl ScaledContact {
+    /// `h_{K_i}` and its maximizer for `c = G_iᵀu`, for the per-contact magnitude (3a) when
+    /// `normal` is true, else (3b).
+    #[inline]
+    pub fn support(&self, c: &Vector4<f64>, normal: bool) -> (f64, [f64; 4]) {
+        let (mu, mus) = (self.mu, self.mu_spin);
+        if normal {
+            let rho = (mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3]).sqrt();
+            let h = c[0] + rho;
+            if h <= 0.0 {
+                (0.0, [0.0; 4])
+            } else if rho > 0.0 {
+                let k = 1.0 / rho;
+                (
+                    h,
+                    [
+                        1.0,
+                        mu * mu * c[1] * k,
+                        mu * mu * c[2] * k,
+                        mus * mus * c[3] * k,
+                    ],
+                )
+            } else {
+                (h, [1.0, 0.0, 0.0, 0.0])
+            }
+        } else {
+            let a = c[0];
+            if mu == 0.0 {
+                // Frictionless: K is the segment f1 ∈ [0, 1].
+                return if a > 0.0 {
+                    (a, [1.0, 0.0, 0.0, 0.0])
+                } else {
+                    (0.0, [0.0; 4])
+                };
+            }
+            // c' = (c2, c3, c4 μ_s/μ); its last entry is 0 for a hard finger.
+            let c4 = c[3] * mus / mu;
+            let b = (c[1] * c[1] + c[2] * c[2] + c4 * c4).sqrt();
+            let x = if b <= mu * a {
+                let h = (a * a + b * b).sqrt();
+                if h == 0.0 {
+                    return (0.0, [0.0; 4]);
+                }
+                let k = 1.0 / h;
+                (h, [a * k, c[1] * k, c[2] * k, c4 * k])
+            } else if a + mu * b <= 0.0 {
+                return (0.0, [0.0; 4]);
+            } else {
+                let r = 1.0 / (1.0 + mu * mu).sqrt();
+                let k = mu * r / b;
+                ((a + mu * b) * r, [r, c[1] * k, c[2] * k, c4 * k])
+            };
+            // Back from x4 = μ g4/μ_s to g4.
+            let (h, mut f) = x;
+            f[3] = if mus > 0.0 { f[3] * mus / mu } else { 0.0 };
+            (h, f)
+        }
+    }
+
+    /// The per-contact magnitude ‖f‖ of (3a) or (3b) for scaled components `f`.
+    #[inline]
+    pub fn magnitude(&self, f: &[f64; 4], normal: bool) -> f64 {
+        if normal {
+            f[0]
+        } else {
+            let spin = if self.mu_spin > 0.0 {
+                self.mu * f[3] / self.mu_spin
+            } else {
+                0.0
+            };
+            (f[0] * f[0] + f[1] * f[1] + f[2] * f[2] + spin * spin).sqrt()
+        }
+    }
+}
+
+/// The grasp wrench set of one grasp and one magnitude: the oracle every solver here uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrenchSet {
+    grasp: Grasp,
+    magnitude: Magnitude,
+    contacts: Vec<ScaledContact>,
+}
+
+impl WrenchSet {
+    /// The wrench set of `grasp` under `magnitude`, in the grasp's scaled coordinates.
+    pub fn new(grasp: &Grasp, magnitude: Magnitude) -> WrenchSet {
+        let frame = grasp.frame();
+        let contacts = grasp
+            .contacts()
+            .iter()
+            .map(|c| {
+                let p = (c.position() - frame.centroid) / frame.length;
+                ScaledContact {
+                    map: contact_map(&p, &c.normal(), &c.tangent()),
+                    mu: c.mu(),
+                    mu_spin: c.mu_spin() / frame.length,
+                }
+            })
+            .collect();
+        WrenchSet {
+            grasp: grasp.clone(),
+            magnitude,
+            contacts,
+        }
+    }
+
+    /// The grasp this set belongs to.
+    pub fn grasp(&self) -> &Grasp {
+        &self.grasp
+    }
+
+    /// The magnitude σ whose unit ball this set is the image of.
+    pub fn magnitude(&self) -> Magnitude {
+        self.magnitude
+    }
+
+    /// The scaled contacts.
+    pub fn contacts(&self) -> &[ScaledContact] {
+        &self.contacts
+    }
+
+    /// A grasp-unit wrench in this set's scaled coordinates.
+    pub fn scale_wrench(&self, w: &Wrench) -> Wrench {
+        self.grasp.frame().to_scaled(w)
+    }
+
+    /// σ of scaled per-contact forces (no feasibility check: see [`crate::verify`]).
+    pub fn sigma(&self, forces: &[[f64; 4]]) -> f64 {
+        let normal = self.magnitude.is_normal();
+        let each = self
+            .contacts
+            .iter()
+            .zip(forces)
+            .map(|(c, f)| c.magnitude(f, normal));
+        if self.magnitude.is_sum() {
+            each.sum()
+        } else {
+            each.fold(0.0, f64::max)
+        }
+    }
+
+    /// `Σ G_i f_i` in scaled coordinates.
+    pub fn resultant(&self, forces: &[[f64; 4]]) -> Wrench {
+        let mut w = Wrench::zeros();
+        for (c, f) in self.contacts.iter().zip(forces) {
+            w += c.map * Vector4::from(*f);
+        }
+        w
+    }
+
+    /// Scaled forces `[f1, f2, f3, g4]` → reported forces in grasp units (`f4 = g4 L`).
+    pub fn to_contact_forces(&self, forces: &[[f64; 4]]) -> Vec<ContactForce> {
+        let length = self.grasp.frame().length;
+        forces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                self.grasp
+                    .contact_force(i, [f[0], f[1], f[2], f[3] * length])
+            })
+            .collect()
+    }
+
+    /// Grasp-unit forces → scaled components.
+    pub fn to_scaled_forces(&self, forces: &[ContactForce]) -> Vec<[f64; 4]> {
+        let length = self.grasp.frame().length;
+        forces
+            .iter()
+            .map(|f| {
+                let [a, b, c, d] = f.components();
+                [a, b, c, d / length]
+            })
+            .collect()
+    }
+
+    #[inline]
+    fn contact_support(&self, i: usize, u: &Wrench) -> (f64, [f64; 4]) {
+        let c = &self.contacts[i];
+        c.support(&(c.map.transpose() * u), self.magnitude.is_normal())
+    }
+}
+
+impl SupportOracle for WrenchSet {
+    fn contact_count(&self) -> usize {
+        self.contacts.len()
+    }
+
+    fn support_value(&self, u: &Wrench) -> f64 {
+        let each = (0..self.contacts.len()).map(|i| self.contact_support(i, u).0);
+        if self.magnitude.is_sum() {
+            each.fold(0.0, f64::max)
+        } else {
+            each.sum()
+        }
+    }
+
+    fn support(&self, u: &Wrench, out: &mut SupportPoint) {
+        debug_assert_eq!(out.forces.len(), self.contacts.len());
+        out.wrench = Wrench::zeros();
+        if self.magnitude.is_sum() {
+            // conv(∪ G_i K_i): the support point is the best single contact's.
+            let mut best = (0.0, usize::MAX, [0.0; 4]);
+            for i in 0..self.contacts.len() {
+                let (h, f) = self.contact_support(i, u);
+                if h > best.0 {
+                    best = (h, i, f);
+                }
+                out.forces[i] = [0.0; 4];
+            }
+            out.value = best.0;
+            if best.1 != usize::MAX {
+                out.forces[best.1] = best.2;
+                out.wrench = self.contacts[best.1].map * Vector4::from(best.2);
+            }
+        } else {
+            // Minkowski sum: every contact contributes its own maximizer.
+            out.value = 0.0;
+            for i in 0..self.contacts.len() {
+                let (h, f) = self.contact_support(i, u);
+                out.value += h;
+                out.forces[i] = f;
+                if h > 0.0 {
+                    out.wrench += self.contacts[i].map * Vector4::from(f);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,438 @@
+//! Seeded random force-closure grasps and wrench directions: the inputs every test and benchmark
+//! draws from.
+//!
+//! A [`GraspSampler`] puts contacts on a sphere, a box or a cylinder with inward normals (optionally
+//! tilted by a random angle), draws μ and μ_s from ranges, makes some contacts hard fingers or
+//! frictionless, and keeps drawing until the grasp is force closure.
+//!
+//! Force closure is decided exactly, not by sampling directions: the grasp is force closure iff
+//! `0 ∈ int W`, iff every one of the twelve wrenches `±e_k` (in scaled coordinates) is feasible —
+//! feasibility of all twelve puts the cross-polytope `conv{±e_k/σ*(±e_k)}` inside `W`, and that
+//! cross-polytope holds a ball around the origin. Each of the twelve is decided by the SOCP's
+//! status, and the smallest `1/σ*(±e_k)` is reported as the grasp's [closure margin](ClosureTest):
+//! `W` contains `±margin · e_k` for every axis. Grasps below `min_margin` are rejected too, so that
+//! benchmarks are not dominated by nearly degenerate draws.
+//!
+//! The generator is ChaCha8, whose stream is fixed across rand versions: a seed names the same
+//! grasps on every machine.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Unit, UnitQuaternion, Vector3};
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::model::{Contact, Grasp, Magnitude, Wrench};
+use crate::socp::{Socp, SocpSettings};
+use crate::solution::{SolverError, Status};
+use crate::solver::{ForceDistributor, PreparedGrasp};
+
+/// The object surface contacts are placed on (centred at the origin).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Shape {
+    /// A sphere of the given radius.
+    Sphere {
+        /// Radius.
+        radius: f64,
+    },
+    /// An axis-aligned box with the given half extents.
+    Box {
+        /// Half extents along x, y, z.
+        half_extents: [f64; 3],
+    },
+    /// A cylinder along z.
+    Cylinder {
+        /// Radius.
+        radius: f64,
+        /// Half of the height.
+        half_height: f64,
+    },
+}
+
+impl Shape {
+    /// A point on the surface, uniform by area, with its inward unit normal.
+    fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> (Vector3<f64>, Vector3<f64>) {
+        match *self {
+            Shape::Sphere { radius } => {
+                let n = unit_vector3(rng);
+                (n * radius, -n)
+            }
+            Shape::Box { half_extents: h } => {
+                let areas = [h[1] * h[2], h[0] * h[2], h[0] * h[1]];
+                let total: f64 = areas.iter().sum();
+                let mut pick = uniform(rng, 0.0, total);
+                let mut axis = 2;
+                for (k, a) in areas.iter().enumerate() {
+                    if pick < *a {
+                        axis = k;
+                        break;
+                    }
+                    pick -= a;
+                }
+                let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                let mut p = Vector3::zeros();
+                for k in 0..3 {
+                    p[k] = if k == axis {
+                        sign * h[k]
+                    } else {
+                        uniform(rng, -h[k], h[k])
+                    };
+                }
+                let mut n = Vector3::zeros();
+                n[axis] = -sign;
+                (p, n)
+            }
+            Shape::Cylinder {
+                radius,
+                half_height,
+            } => {
+                let side = 2.0 * PI * radius * 2.0 * half_height;
+                let caps = 2.0 * PI * radius * radius;
+                if uniform(rng, 0.0, side + caps) < side {
+                    let phi = uniform(rng, 0.0, 2.0 * PI);
+                    let z = uniform(rng, -half_height, half_height);
+                    let radial = Vector3::new(phi.cos(), phi.sin(), 0.0);
+                    (radial * radius + Vector3::z() * z, -radial)
+                } else {
+                    let sign = if rng.random::<bool>() { 1.0 } else { -1.0 };
+                    let r = radius * rng.random::<f64>().sqrt();
+                    let phi = uniform(rng, 0.0, 2.0 * PI);
+                    let p = Vector3::new(r * phi.cos(), r * phi.sin(), sign * half_height);
+                    (p, Vector3::z() * -sign)
+                }
+            }
+        }
+    }
+}
+
+/// How to draw random grasps. `Default` is the benchmark's standard draw: 4 soft contacts on the
+/// unit sphere, μ ∈ [0.4, 0.8], μ_s ∈ [0.01, 0.05].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GraspSampler {
+    /// The surface contacts lie on.
+    pub shape: Shape,
+    /// Number of contacts.
+    pub contacts: usize,
+    /// Range of the tangential friction coefficient μ.
+    pub mu: [f64; 2],
+    /// Range of the torsional coefficient μ_s (a length, in the shape's units).
+    pub mu_spin: [f64; 2],
+    /// Probability that a contact is a hard finger (μ_s = 0).
+    pub hard_fraction: f64,
+    /// Probability that a contact is frictionless (μ = μ_s = 0).
+    pub frictionless_fraction: f64,
+    /// Largest tilt of a normal away from the surface normal, in radians.
+    pub normal_noise: f64,
+    /// Reject force-closure grasps whose closure margin is below this.
+    pub min_margin: f64,
+    /// Give up after this many draws.
+    pub max_draws: usize,
+}
+
+impl Default for GraspSampler {
+    fn default() -> Self {
+        GraspSampler {
+            shape: Shape::Sphere { radius: 1.0 },
+            contacts: 4,
+            mu: [0.4, 0.8],
+            mu_spin: [0.01, 0.05],
+            hard_fraction: 0.0,
+            frictionless_fraction: 0.0,
+            normal_noise: 0.0,
+            min_margin: 1e-3,
+            max_draws: 10_000,
+        }
+    }
+}
+
+/// A force-closure grasp with the bookkeeping of how it was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledGrasp {
+    /// The grasp.
+    pub grasp: Grasp,
+    /// Its closure margin (see [`ClosureTest`]).
+    pub margin: f64,
+    /// Draws rejected before this one (not force closure, or margin too small).
+    pub rejected: usize,
+}
+
+/// The outcome of the exact force-closure test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosureTest {
+    /// All twelve ±axis wrenches are feasible.
+    pub force_closure: bool,
+    /// `min_k 1/σ*(±e_k)` under `normal-sum` in scaled coordinates (0 when not force closure).
+    pub margin: f64,
+}
+
+/// Decides force closure exactly through the twelve ±axis wrenches (see the module docs).
+pub fn force_closure(grasp: &Grasp) -> Result<ClosureTest, SolverError> {
+    let mut socp = Socp::new(SocpSettings::default()).prepare(grasp, Magnitude::NormalSum)?;
+    let frame = *grasp.frame();
+    let mut worst: f64 = 0.0;
+    for k in 0..12 {
+        let mut e = Wrench::zeros();
+        e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
+        let sol = socp.solve(&frame.to_grasp_units(&e))?;
+        match (sol.status, sol.sigma) {
+            (Status::Solved | Status::ReducedAccuracy, Some(sigma)) if sigma > 0.0 => {
+                worst = worst.max(sigma)
+            }
+            _ => {
+                return Ok(ClosureTest {
+                    force_closure: false,
+                    margin: 0.0,
+                });
+            }
+        }
+    }
+    Ok(ClosureTest {
+        force_closure: true,
+        margin: 1.0 / worst,
+    })
+}
+
+impl GraspSampler {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), String> {
+        let ordered = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] <= r[1];
+        if self.contacts == 0 {
+            return Err("a grasp needs at least one contact".into());
+        }
+        if !ordered(self.mu) || self.mu[0] < 0.0 {
+            return Err(format!("mu range {:?} must be 0 ≤ lo ≤ hi", self.mu));
+        }
+        if !ordered(self.mu_spin) || self.mu_spin[0] < 0.0 {
+            return Err(format!(
+                "mu_spin range {:?} must be 0 ≤ lo ≤ hi",
+                self.mu_spin
+            ));
+        }
+        for (name, p) in [
+            ("hard_fraction", self.hard_fraction),
+            ("frictionless_fraction", self.frictionless_fraction),
+        ] {
+            if !(0.0..=1.0).contains(&p) {
+                return Err(format!("{name} must be in [0, 1], got {p}"));
+            }
+        }
+        if !(self.normal_noise >= 0.0 && self.normal_noise < PI / 2.0) {
+            return Err(format!(
+                "normal_noise must be in [0, π/2), got {}",
+                self.normal_noise
+            ));
+        }
+        Ok(())
+    }
+
+    /// One grasp, force closure or not.
+    pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Grasp {
+        let contacts = (0..self.contacts)
+            .map(|i| {
+                let (p, mut n) = self.shape.sample(rng);
+                if self.normal_noise > 0.0 {
+                    // Tilt about a random axis orthogonal to n, by an angle uniform in [0, noise].
+                    let axis = unit_vector3(rng);
+                    let axis = axis - n * n.dot(&axis);
+                    if axis.norm() > 1e-9 {
+                        let tilt = uniform(rng, 0.0, self.normal_noise);
+                        n = UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), tilt) * n;
+                    }
+                }
+                let kind = rng.random::<f64>();
+                let (mu, mu_spin) = if kind < self.frictionless_fraction {
+                    (0.0, 0.0)
+                } else {
+                    let mu = uniform(rng, self.mu[0], self.mu[1]);
+                    let hard = kind < self.frictionless_fraction + self.hard_fraction;
+                    let mu_spin = uniform(rng, self.mu_spin[0], self.mu_spin[1]);
+                    // A zero μ drawn from the range cannot carry spin friction.
+                    (mu, if hard || mu == 0.0 { 0.0 } else { mu_spin })
+                };
+                Contact::new(i, p.into(), n.into(), mu, mu_spin)
+                    .expect("sampled contacts are valid")
+            })
+            .collect();
+        Grasp::new(contacts).expect("at least one contact")
+    }
+
+    /// Draws until a force-closure grasp with margin ≥ `min_margin` comes up.
+    pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<SampledGrasp, String> {
+        self.validate()?;
+        for rejected in 0..self.max_draws {
+            let grasp = self.draw(rng);
+            let test = force_closure(&grasp).map_err(|e| e.to_string())?;
+            if test.force_closure && test.margin >= self.min_margin {
+                return Ok(SampledGrasp {
+                    grasp,
+                    margin: test.margin,
+                    rejected,
+                });
+            }
+        }
+        Err(format!(
+            "no force-closure grasp with margin ≥ {} in {} draws of {} contacts",
+            self.min_margin, self.max_draws, self.contacts
+        ))
+    }
+
+    /// `count` grasps from one seed.
+    pub fn sample_many(&self, seed: u64, count: usize) -> Result<Vec<SampledGrasp>, String> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..count).map(|_| self.sample(&mut rng)).collect()
+    }
+}
+
+/// A direction uniform on the unit sphere of R⁶ (Gaussian components, normalized).
+pub fn unit_wrench<R: Rng + ?Sized>(rng: &mut R) -> Wrench {
+    loop {
+        let w = Wrench::from_fn(|_, _| gaussian(rng));
+        let n = w.norm();
+        if n > 1e-12 {
+            return w / n;
+        }
+    }
+}
+
+/// `count` required wrenches whose scaled form is uniform on the unit sphere of the grasp's
+/// scaled wrench space (method.md §7), returned in grasp units.
+pub fn wrench_directions<R: Rng + ?Sized>(grasp: &Grasp, count: usize, rng: &mut R) -> Vec<Wrench> {
+    let frame = grasp.frame();
+    (0..count)
+        .map(|_| frame.to_grasp_units(&unit_wrench(rng)))
+        .collect()
+}
+
+fn uniform<R: Rng + ?Sized>(rng: &mut R, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * rng.random::<f64>()
+}
+
+fn gaussian<R: Rng + ?Sized>(rng: &mut R) -> f64 {
+    // Box–Muller; 1 − U keeps the logarithm's argument in (0, 1].
+    let u1 = 1.0 - rng.random::<f64>();
+    let u2 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
+}
+
+fn unit_vector3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
+    let z = uniform(rng, -1.0, 1.0);
+    let phi = uniform(rng, 0.0, 2.0 * PI);
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    Vector3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_grasps() {
+        let s = GraspSampler::default();
+        let a = s.sample_many(7, 3).unwrap();
+        let b = s.sample_many(7, 3).unwrap();
+        assert_eq!(a, b);
+        let c = s.sample_many(8, 3).unwrap();
+        assert_ne!(a[0].grasp, c[0].grasp);
+    }
+
+    #[test]
+    fn contacts_lie_on_the_surface_with_inward_normals() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for shape in [
+            Shape::Sphere { radius: 2.0 },
+            Shape::Box {
+                half_extents: [1.0, 0.5, 0.2],
+            },
+            Shape::Cylinder {
+                radius: 0.5,
+                half_height: 1.5,
+            },
+        ] {
+            for _ in 0..200 {
+                let (p, n) = shape.sample(&mut rng);
+                assert!((n.norm() - 1.0).abs() < 1e-12);
+                // Inward: moving along n from the surface point goes inside.
+                let inside = p + n * 1e-3;
+                let on_surface = match shape {
+                    Shape::Sphere { radius } => (p.norm() - radius).abs() < 1e-12,
+                    Shape::Box { half_extents: h } => {
+                        (0..3).any(|k| (p[k].abs() - h[k]).abs() < 1e-12)
+                            && (0..3).all(|k| p[k].abs() <= h[k] + 1e-12)
+                    }
+                    Shape::Cylinder {
+                        radius,
+                        half_height,
+                    } => {
+                        let r = p.xy().norm();
+                        ((r - radius).abs() < 1e-12 && p.z.abs() <= half_height + 1e-12)
+                            || ((p.z.abs() - half_height).abs() < 1e-12 && r <= radius + 1e-12)
+                    }
+                };
+                assert!(on_surface, "{shape:?} {p}");
+                let strictly_inside = match shape {
+                    Shape::Sphere { radius } => inside.norm() < radius,
+                    Shape::Box { half_extents: h } => (0..3).all(|k| inside[k].abs() <= h[k]),
+                    Shape::Cylinder {
+                        radius,
+                        half_height,
+                    } => inside.xy().norm() <= radius && inside.z.abs() <= half_height,
+                };
+                assert!(strictly_inside, "{shape:?} {p} {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn two_opposed_hard_fingers_are_not_force_closure() {
+        // Hard fingers on a line cannot resist torque about that line.
+        let g = Grasp::new(vec![
+            Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+            Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+        ])
+        .unwrap();
+        assert!(!force_closure(&g).unwrap().force_closure);
+        // With spin friction the same pair is force closure.
+        let g = Grasp::new(vec![
+            Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.02).unwrap(),
+            Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.02).unwrap(),
+        ])
+        .unwrap();
+        let t = force_closure(&g).unwrap();
+        assert!(t.force_closure);
+        // Worst axis: torque about x needs σ* = 50 (method.md §7), scaled by L = 1.
+        assert!((t.margin - 1.0 / 50.0).abs() < 1e-6, "{}", t.margin);
+    }
+
+    #[test]
+    fn all_contacts_on_one_side_are_not_force_closure() {
+        let g = Grasp::new(
+            (0..4)
+                .map(|i| {
+                    let a = i as f64 * PI / 2.0;
+                    Contact::new(i, [a.cos(), a.sin(), 0.0], [0.0, 0.0, 1.0], 0.5, 0.02).unwrap()
+                })
+                .collect(),
+        )
+        .unwrap();
+        assert!(!force_closure(&g).unwrap().force_closure);
+    }
+
+    #[test]
+    fn directions_are_unit_in_scaled_space() {
+        let g = GraspSampler {
+            shape: Shape::Sphere { radius: 250.0 },
+            ..Default::default()
+        }
+        .sample_many(3, 1)
+        .unwrap()
+        .remove(0)
+        .grasp;
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for w in wrench_directions(&g, 50, &mut rng) {
+            assert!((g.frame().to_scaled(&w).norm() - 1.0).abs() < 1e-12);
+        }
+    }
+}

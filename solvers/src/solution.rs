@@ -1,0 +1,144 @@
+//! One report for every solver: status, σ, certified bounds, forces, effort and time.
+//!
+//! Solvers never return an `Err` for an algorithmic outcome: "infeasible", "iteration limit" and
+//! "numerical failure" are [`Status`]es, stored in the [`Solution`] with whatever the solver could
+//! still certify (an infeasibility direction, the best bounds so far). Errors
+//! ([`SolverError`]) are reserved for bad input and bad settings.
+
+use std::fmt;
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::{ContactForce, Wrench};
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    /// Optimal to the requested tolerance; the forces are feasible up to solver precision.
+    Solved,
+    /// The backend stopped at a reduced accuracy (clarabel's "almost solved").
+    ReducedAccuracy,
+    /// No forces in the friction cones balance the wrench; `certificate` holds a direction `u`
+    /// with `h_W(u) ≈ 0 < uᵀd` when the method provides one.
+    Infeasible,
+    /// The iteration limit was reached; the bounds and forces so far are reported.
+    IterationLimit,
+    /// The method broke down numerically; nothing reported should be trusted beyond `verify`.
+    NumericalFailure,
+}
+
+impl Status {
+    /// Kebab-case name as in JSON output.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Solved => "solved",
+            Status::ReducedAccuracy => "reduced-accuracy",
+            Status::Infeasible => "infeasible",
+            Status::IterationLimit => "iteration-limit",
+            Status::NumericalFailure => "numerical-failure",
+        }
+    }
+
+    /// Solved, at full or reduced accuracy.
+    pub fn is_solved(self) -> bool {
+        matches!(self, Status::Solved | Status::ReducedAccuracy)
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Errors in a solver's input or settings (not algorithmic outcomes: see [`Status`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolverError {
+    /// The wrench has a NaN or infinite component.
+    #[error("the wrench must be 6 finite numbers, got {0:?}")]
+    InvalidWrench([f64; 6]),
+    /// A setting is out of its range.
+    #[error("invalid setting: {0}")]
+    InvalidSettings(String),
+    /// The backend refused the problem (for example clarabel's setup checks).
+    #[error("backend error: {0}")]
+    Backend(String),
+    /// A warm-start basis does not fit this grasp or does not hold the wrench.
+    #[error("invalid warm start: {0}")]
+    InvalidWarmStart(String),
+}
+
+/// The answer of one solve, in the grasp's units.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Solution {
+    /// How the solve ended.
+    pub status: Status,
+    /// σ of the returned forces as the solver computed it (`None` when it returned no forces).
+    pub sigma: Option<f64>,
+    /// A certified lower bound on σ* (`None` where the method certifies none).
+    pub lower_bound: Option<f64>,
+    /// A certified upper bound on σ* (`None` where the method certifies none).
+    pub upper_bound: Option<f64>,
+    /// Per-contact forces in input order (empty when none were found).
+    pub contacts: Vec<ContactForce>,
+    /// Iterations of the method (interior-point steps, pivots, facets visited...).
+    pub iterations: usize,
+    /// Support-oracle calls (0 for methods that do not use the oracle).
+    pub oracle_calls: usize,
+    /// Wall time of the solve (not of the preparation), in microseconds.
+    pub time_us: f64,
+    /// For `infeasible`: a wrench direction `u` (dual to grasp-unit wrenches) with
+    /// `h_W(u) ≈ 0 < uᵀd`.
+    pub certificate: Option<[f64; 6]>,
+}
+
+impl Solution {
+    /// An empty solution with the given status.
+    pub fn with_status(status: Status) -> Solution {
+        Solution {
+            status,
+            sigma: None,
+            lower_bound: None,
+            upper_bound: None,
+            contacts: Vec::new(),
+            iterations: 0,
+            oracle_calls: 0,
+            time_us: 0.0,
+            certificate: None,
+        }
+    }
+
+    /// The relative gap `upper/lower − 1` where both bounds are certified.
+    pub fn relative_gap(&self) -> Option<f64> {
+        match (self.lower_bound, self.upper_bound) {
+            (Some(lo), Some(up)) if lo > 0.0 => Some(up / lo - 1.0),
+            _ => None,
+        }
+    }
+
+    /// The per-contact force components `[f1, f2, f3, f4]`.
+    pub fn components(&self) -> Vec<[f64; 4]> {
+        self.contacts.iter().map(ContactForce::components).collect()
+    }
+
+    pub(crate) fn set_time(&mut self, elapsed: Duration) {
+        self.time_us = elapsed.as_secs_f64() * 1e6;
+    }
+
+    pub(crate) fn set_certificate(&mut self, u: &Wrench) {
+        self.certificate = Some([u[0], u[1], u[2], u[3], u[4], u[5]]);
+    }
+}
+
+/// Checks a wrench given by the caller.
+pub(crate) fn check_wrench(w: &Wrench) -> Result<(), SolverError> {
+    if w.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(SolverError::InvalidWrench([
+            w[0], w[1], w[2], w[3], w[4], w[5],
+        ]))
+    }
+}

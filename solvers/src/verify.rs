@@ -1,0 +1,102 @@
+//! Independent checking of any solver's forces: equilibrium, friction cones and σ, recomputed from
+//! the forces alone.
+//!
+//! No solver is trusted on its own word. [`verify`] takes the per-contact forces a solver returned
+//! (grasp units) and recomputes, in the scaled wrench coordinates of
+//! [`WrenchFrame`](crate::WrenchFrame):
+//!
+//! * the equilibrium residual `‖Σ_i G_i f_i − d‖ / ‖d‖` (absolute when `d = 0`);
+//! * the worst friction-cone violation, in normal-force units and relative to σ (absolute when
+//!   σ = 0): for contact i, `max(0, −f1, q_i − f1)` with `q_i = sqrt((f2² + f3²)/μ² + f4²/μ_s²)`,
+//!   where a component the contact cannot transmit (tangential force on a frictionless contact,
+//!   spin on a hard finger, in scaled units) counts in full instead of being divided by zero;
+//! * σ of the forces under the chosen magnitude.
+
+use serde::Serialize;
+
+use crate::model::{ContactForce, Wrench};
+use crate::oracle::WrenchSet;
+
+/// What [`verify`] recomputed.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Verification {
+    /// `‖Σ G_i f_i − d‖ / ‖d‖` in scaled coordinates.
+    pub residual: f64,
+    /// Worst cone violation relative to σ.
+    pub cone_violation: f64,
+    /// σ of the forces.
+    pub sigma: f64,
+}
+
+impl Verification {
+    /// Whether residual and cone violation are both within `tolerance`.
+    pub fn passes(&self, tolerance: f64) -> bool {
+        self.residual <= tolerance && self.cone_violation <= tolerance
+    }
+}
+
+/// Recomputes equilibrium, cone feasibility and σ of `forces` for the wrench `wrench` (grasp
+/// units), under the set's grasp and magnitude. A force list of the wrong length is reported as an
+/// infinite residual.
+pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Verification {
+    if forces.len() != set.contacts().len() {
+        return Verification {
+            residual: f64::INFINITY,
+            cone_violation: f64::INFINITY,
+            sigma: f64::NAN,
+        };
+    }
+    let scaled = set.to_scaled_forces(forces);
+    let d = set.scale_wrench(wrench);
+    let r = (set.resultant(&scaled) - d).norm();
+    let dn = d.norm();
+    let residual = if dn > 0.0 { r / dn } else { r };
+    let sigma = set.sigma(&scaled);
+    let worst = set
+        .contacts()
+        .iter()
+        .zip(&scaled)
+        .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
+        .fold(0.0, f64::max);
+    let cone_violation = if sigma > 0.0 { worst / sigma } else { worst };
+    Verification {
+        residual,
+        cone_violation,
+        sigma,
+    }
+}
+
+/// Violation of one friction cone in normal-force units (scaled spin `f[3]`, scaled `mu_spin`).
+pub(crate) fn cone_violation(mu: f64, mu_spin: f64, f: &[f64; 4]) -> f64 {
+    let tangential = f[1].hypot(f[2]);
+    let mut forbidden = 0.0;
+    let mut q2 = 0.0;
+    if mu > 0.0 {
+        q2 += (tangential / mu).powi(2);
+    } else {
+        forbidden += tangential;
+    }
+    if mu_spin > 0.0 {
+        q2 += (f[3] / mu_spin).powi(2);
+    } else {
+        forbidden += f[3].abs();
+    }
+    let excess = q2.sqrt() - f[0];
+    forbidden + excess.max(-f[0]).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn violation_of_each_kind_of_contact() {
+        assert_eq!(cone_violation(0.5, 0.02, &[1.0, 0.3, 0.0, 0.0]), 0.0);
+        assert!((cone_violation(0.5, 0.0, &[1.0, 0.6, 0.0, 0.0]) - 0.2).abs() < 1e-15);
+        assert!((cone_violation(0.5, 0.0, &[1.0, 0.0, 0.0, 0.1]) - 0.1).abs() < 1e-15);
+        assert!((cone_violation(0.0, 0.0, &[1.0, 0.0, 0.3, 0.0]) - 0.3).abs() < 1e-15);
+        assert!((cone_violation(0.5, 0.02, &[-1.0, 0.0, 0.0, 0.0]) - 1.0).abs() < 1e-15);
+        // On the boundary exactly: (0.3/0.5)² + (0.016/0.02)² = 0.36 + 0.64 = 1.
+        assert!(cone_violation(0.5, 0.02, &[1.0, 0.3, 0.0, 0.016]) < 1e-15);
+    }
+}
