@@ -99,6 +99,10 @@ impl SocpSettings {
             // called infeasible on a clear certificate, which we then check with the oracle.
             .tol_infeas_abs(tol.max(1e-8))
             .tol_infeas_rel(tol.max(1e-8))
+            // Refine the KKT solves well below the tolerance: at tolerances under 1e-8 the default
+            // refinement (1e-13 relative) leaves cone violations of several times the tolerance.
+            .iterative_refinement_reltol(1e-15)
+            .iterative_refinement_abstol(1e-15)
             .build()
             .expect("validated settings")
     }
@@ -188,7 +192,9 @@ impl PreparedGrasp for SocpPrepared {
                 Status::Infeasible
             }
             SolverStatus::MaxIterations | SolverStatus::MaxTime => Status::IterationLimit,
-            // Our objective is bounded below by 0, so dual infeasibility is a numerical artefact.
+            // Our objective is bounded below by 0, so dual infeasibility is a numerical artefact;
+            // "insufficient progress" and numerical errors still leave an iterate, which is
+            // judged below by its certificate.
             _ => Status::NumericalFailure,
         };
         let m = self.set.contacts().len();
@@ -219,9 +225,32 @@ impl PreparedGrasp for SocpPrepared {
             } else if h > 0.0 && u.dot(&d) > 0.0 {
                 out.lower_bound = Some(u.dot(&d) / h);
             }
+            if status == Status::NumericalFailure && self.is_accurate(&d, &forces, &out) {
+                out.status = Status::ReducedAccuracy;
+            }
         }
         out.set_time(start.elapsed());
         Ok(out)
+    }
+}
+
+impl SocpPrepared {
+    /// Whether a stalled iterate is still a usable answer: balanced and inside the cones to 1e-6
+    /// and within 1e-6 of its own certified lower bound.
+    fn is_accurate(&self, d: &Wrench, forces: &[[f64; 4]], out: &Solution) -> bool {
+        const LOOSE: f64 = 1e-6;
+        let (Some(sigma), Some(lo)) = (out.sigma, out.lower_bound) else {
+            return false;
+        };
+        let residual = (self.set.resultant(forces) - d).norm() / d.norm().max(f64::MIN_POSITIVE);
+        let violation = self
+            .set
+            .contacts()
+            .iter()
+            .zip(forces)
+            .map(|(c, f)| crate::verify::cone_violation(c.mu, c.mu_spin, f))
+            .fold(0.0, f64::max);
+        residual <= LOOSE && violation <= LOOSE * sigma && sigma - lo <= LOOSE * sigma
     }
 }
 

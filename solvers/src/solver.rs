@@ -88,6 +88,10 @@ pub struct CommonSettings {
     /// The method's accuracy knob (clarabel's tolerances; the certified relative gap of
     /// oracle-based methods).
     pub tolerance: Option<f64>,
+    /// Generators (inner) or facets (outer) per contact of the linearized-cone LPs.
+    pub generators: Option<usize>,
+    /// Iteration limit of iterative methods.
+    pub max_iterations: Option<usize>,
 }
 
 /// A method with its settings, preparable behind a trait object.
