@@ -1,0 +1,323 @@
+//! `graspbench bench`: every named solver on the same seeded grasps and wrenches, in one process
+//! on one thread, interleaved, with every answer checked by `verify` and compared with the SOCP
+//! reference at tight tolerance.
+//!
+//! Queries are interleaved (each query runs every solver before the next query, starting from a
+//! different solver each time), so slow drifts of a shared machine hit all solvers alike. Times
+//! are wall-clock around `solve` only; preparation is timed separately per grasp. The summary
+//! reports medians and tail quantiles and each solver's median-time ratio to the first solver of
+//! the list — compare solvers by these ratios within one run, never by absolute times across runs.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::time::Instant;
+
+use grasp_solvers::random::{GraspSampler, Shape, wrench_directions};
+use grasp_solvers::{
+    ForceDistributor, PreparedGrasp, Socp, SocpSettings, SolverChoice, SolverKind, Status, verify,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::cli::{BenchArgs, Format, ShapeArg};
+use crate::stats::{max, median, quantile};
+use crate::table::{Table, sci};
+
+/// Per-solver summary, as printed and as written in JSON.
+#[derive(Debug, Serialize)]
+pub struct SolverSummary {
+    pub solver: String,
+    pub median_us: f64,
+    pub p90_us: f64,
+    pub p99_us: f64,
+    pub prepare_median_ms: f64,
+    pub solved: usize,
+    pub cases: usize,
+    pub median_rel_error: f64,
+    pub max_rel_error: f64,
+    pub max_residual: f64,
+    pub max_cone_violation: f64,
+    pub ratio_to_first: f64,
+    pub median_iterations: f64,
+    pub median_oracle_calls: f64,
+    pub statuses: std::collections::BTreeMap<String, usize>,
+}
+
+#[derive(Debug, Serialize)]
+struct BenchReport {
+    command: String,
+    version: &'static str,
+    contacts: usize,
+    grasps: usize,
+    wrenches: usize,
+    magnitude: &'static str,
+    seed: u64,
+    tolerance: Option<f64>,
+    generators: Option<usize>,
+    rejected_draws: usize,
+    reference: ReferenceInfo,
+    solvers: Vec<SolverSummary>,
+}
+
+#[derive(Debug, Serialize)]
+struct ReferenceInfo {
+    solver: &'static str,
+    tolerance: f64,
+    /// Queries whose reference did not solve (their errors are not counted).
+    failures: usize,
+}
+
+#[derive(Default)]
+struct Samples {
+    times_us: Vec<f64>,
+    prepare_ms: Vec<f64>,
+    rel_errors: Vec<f64>,
+    residuals: Vec<f64>,
+    cone_violations: Vec<f64>,
+    iterations: Vec<f64>,
+    oracle_calls: Vec<f64>,
+    solved: usize,
+    cases: usize,
+    statuses: std::collections::BTreeMap<String, usize>,
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    if args.solvers.is_empty() {
+        return Err("--solvers needs at least one solver".into());
+    }
+    if args.grasps == 0 || args.wrenches == 0 {
+        return Err("--grasps and --wrenches must be positive".into());
+    }
+    let sampler = GraspSampler {
+        shape: match args.shape {
+            ShapeArg::Sphere => Shape::Sphere { radius: 1.0 },
+            ShapeArg::Box => Shape::Box {
+                half_extents: [1.0, 0.6, 0.4],
+            },
+            ShapeArg::Cylinder => Shape::Cylinder {
+                radius: 0.5,
+                half_height: 1.0,
+            },
+        },
+        contacts: args.contacts,
+        mu: args.mu,
+        mu_spin: args.mu_spin,
+        hard_fraction: args.hard_fraction,
+        ..Default::default()
+    };
+    let choices: Vec<SolverChoice> = args
+        .solvers
+        .iter()
+        .map(|&k| SolverChoice::new(k, &args.settings.common()))
+        .collect();
+    let sampled = sampler.sample_many(args.seed, args.grasps)?;
+    let rejected_draws = sampled.iter().map(|s| s.rejected).sum();
+    let mut raw = match &args.raw {
+        Some(path) => {
+            let file =
+                File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+            let mut w = BufWriter::new(file);
+            writeln!(
+                w,
+                "grasp,wrench,solver,status,time_us,sigma,reference,rel_error,residual,cone_violation,iterations,oracle_calls,lower_bound,upper_bound"
+            )
+            .map_err(|e| e.to_string())?;
+            Some(w)
+        }
+        None => None,
+    };
+
+    let reference = Socp::new(SocpSettings::reference());
+    let mut samples: Vec<Samples> = choices.iter().map(|_| Samples::default()).collect();
+    let mut reference_failures = 0;
+    let mut wrench_rng = ChaCha8Rng::seed_from_u64(args.seed.wrapping_add(0x9e37_79b9));
+    for (g, s) in sampled.iter().enumerate() {
+        let mut reference = reference
+            .prepare(&s.grasp, args.magnitude)
+            .map_err(|e| e.to_string())?;
+        let mut prepared: Vec<Box<dyn PreparedGrasp>> = Vec::with_capacity(choices.len());
+        for (k, choice) in choices.iter().enumerate() {
+            let start = Instant::now();
+            let p = choice
+                .prepare(&s.grasp, args.magnitude)
+                .map_err(|e| format!("{}: {e}", choice.kind()))?;
+            samples[k]
+                .prepare_ms
+                .push(start.elapsed().as_secs_f64() * 1e3);
+            prepared.push(p);
+        }
+        for (j, d) in wrench_directions(&s.grasp, args.wrenches, &mut wrench_rng)
+            .iter()
+            .enumerate()
+        {
+            let truth = reference.solve(d).map_err(|e| e.to_string())?;
+            let sigma_star = match (truth.status, truth.sigma) {
+                (Status::Solved | Status::ReducedAccuracy, Some(x)) => Some(x),
+                _ => {
+                    reference_failures += 1;
+                    None
+                }
+            };
+            for r in 0..choices.len() {
+                let k = (j + r) % choices.len();
+                let start = Instant::now();
+                let sol = prepared[k].solve(d);
+                let elapsed_us = start.elapsed().as_secs_f64() * 1e6;
+                let sol = sol.map_err(|e| format!("{}: {e}", choices[k].kind()))?;
+                let out = &mut samples[k];
+                out.cases += 1;
+                out.times_us.push(elapsed_us);
+                out.iterations.push(sol.iterations as f64);
+                out.oracle_calls.push(sol.oracle_calls as f64);
+                *out.statuses
+                    .entry(sol.status.name().to_string())
+                    .or_default() += 1;
+                let mut rel_error = f64::NAN;
+                let mut check = None;
+                if sol.status.is_solved() {
+                    out.solved += 1;
+                    let v = verify(prepared[k].wrench_set(), d, &sol.contacts);
+                    out.residuals.push(v.residual);
+                    out.cone_violations.push(v.cone_violation);
+                    if let (Some(sigma), Some(star)) = (sol.sigma, sigma_star) {
+                        rel_error = (sigma - star).abs() / star;
+                        out.rel_errors.push(rel_error);
+                    }
+                    check = Some(v);
+                }
+                if let Some(w) = raw.as_mut() {
+                    let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
+                    writeln!(
+                        w,
+                        "{g},{j},{},{},{:.3},{},{},{},{},{},{},{},{},{}",
+                        choices[k].kind(),
+                        sol.status,
+                        elapsed_us,
+                        opt(sol.sigma),
+                        opt(sigma_star),
+                        if rel_error.is_nan() {
+                            String::new()
+                        } else {
+                            rel_error.to_string()
+                        },
+                        opt(check.map(|v| v.residual)),
+                        opt(check.map(|v| v.cone_violation)),
+                        sol.iterations,
+                        sol.oracle_calls,
+                        opt(sol.lower_bound),
+                        opt(sol.upper_bound),
+                    )
+                    .map_err(|e| e.to_string())?;
+                }
+            }
+        }
+        if let Some(w) = raw.as_mut() {
+            w.flush().map_err(|e| e.to_string())?;
+        }
+    }
+
+    let mut summaries: Vec<SolverSummary> = choices
+        .iter()
+        .zip(samples.iter_mut())
+        .map(|(c, s)| summarize(c.kind(), s))
+        .collect();
+    let first = summaries[0].median_us;
+    for s in &mut summaries {
+        s.ratio_to_first = s.median_us / first;
+    }
+    let report = BenchReport {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        version: env!("CARGO_PKG_VERSION"),
+        contacts: args.contacts,
+        grasps: args.grasps,
+        wrenches: args.wrenches,
+        magnitude: args.magnitude.name(),
+        seed: args.seed,
+        tolerance: args.settings.tolerance,
+        generators: args.settings.generators,
+        rejected_draws,
+        reference: ReferenceInfo {
+            solver: "socp",
+            tolerance: SocpSettings::REFERENCE_TOLERANCE,
+            failures: reference_failures,
+        },
+        solvers: summaries,
+    };
+    match args.format {
+        Format::Json => println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?
+        ),
+        Format::Text => print!("{}", text(&report)),
+    }
+    Ok(())
+}
+
+fn summarize(kind: SolverKind, s: &mut Samples) -> SolverSummary {
+    SolverSummary {
+        solver: kind.name().to_string(),
+        median_us: median(&mut s.times_us),
+        p90_us: quantile(&mut s.times_us, 0.9),
+        p99_us: quantile(&mut s.times_us, 0.99),
+        prepare_median_ms: median(&mut s.prepare_ms),
+        solved: s.solved,
+        cases: s.cases,
+        median_rel_error: median(&mut s.rel_errors),
+        max_rel_error: max(&s.rel_errors),
+        max_residual: max(&s.residuals),
+        max_cone_violation: max(&s.cone_violations),
+        ratio_to_first: 1.0,
+        median_iterations: median(&mut s.iterations),
+        median_oracle_calls: median(&mut s.oracle_calls),
+        statuses: std::mem::take(&mut s.statuses),
+    }
+}
+
+fn text(r: &BenchReport) -> String {
+    let mut out = format!(
+        "{} contacts, {} grasps × {} wrenches, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} ({} failures)\n",
+        r.contacts,
+        r.grasps,
+        r.wrenches,
+        r.magnitude,
+        r.seed,
+        r.tolerance
+            .map_or("default".to_string(), |t| format!("{t:e}")),
+        r.rejected_draws,
+        r.reference.tolerance,
+        r.reference.failures
+    );
+    let mut t = Table::new([
+        "solver",
+        "median_us",
+        "p90_us",
+        "p99_us",
+        "prep_ms",
+        "solved",
+        "med_rel_err",
+        "max_rel_err",
+        "max_resid",
+        "max_cone",
+        "ratio",
+        "med_iter",
+    ]);
+    for s in &r.solvers {
+        t.row([
+            s.solver.clone(),
+            format!("{:.1}", s.median_us),
+            format!("{:.1}", s.p90_us),
+            format!("{:.1}", s.p99_us),
+            format!("{:.3}", s.prepare_median_ms),
+            format!("{}/{}", s.solved, s.cases),
+            sci(s.median_rel_error),
+            sci(s.max_rel_error),
+            sci(s.max_residual),
+            sci(s.max_cone_violation),
+            format!("{:.3}", s.ratio_to_first),
+            format!("{}", s.median_iterations),
+        ]);
+    }
+    out += &t.render();
+    out
+}
