@@ -56,7 +56,7 @@ pub struct SolveArgs {
 #[derive(Debug, Clone, Args)]
 pub struct SolverFlags {
     /// Accuracy: clarabel's tolerances, or the certified relative gap of oracle-based solvers.
-    #[arg(long, value_name = "T", value_parser = parse_positive)]
+    #[arg(long, value_name = "T", allow_hyphen_values = true, value_parser = parse_positive)]
     pub tolerance: Option<f64>,
     /// Generators / facets per contact of the linearized-cone LPs.
     #[arg(long, value_name = "K")]
@@ -113,10 +113,10 @@ pub struct BenchArgs {
     #[arg(long, value_enum, default_value_t = ShapeArg::Sphere)]
     pub shape: ShapeArg,
     /// Range of μ as LO,HI.
-    #[arg(long, value_name = "LO,HI", default_value = "0.4,0.8", value_parser = parse_range)]
+    #[arg(long, value_name = "LO,HI", default_value = "0.4,0.8", allow_hyphen_values = true, value_parser = parse_range)]
     pub mu: [f64; 2],
     /// Range of μ_s as LO,HI (a length; 0,0 for hard fingers).
-    #[arg(long, value_name = "LO,HI", default_value = "0.01,0.05", value_parser = parse_range)]
+    #[arg(long, value_name = "LO,HI", default_value = "0.01,0.05", allow_hyphen_values = true, value_parser = parse_range)]
     pub mu_spin: [f64; 2],
     /// Probability that a contact is a hard finger.
     #[arg(long, default_value_t = 0.0)]
@@ -198,9 +198,17 @@ pub fn report_parse_error(e: clap::Error) -> ExitCode {
             ExitCode::SUCCESS
         };
     }
+    // The message is what precedes clap's usage block; a missing-argument message lists the
+    // arguments on indented lines, which are joined into the one line.
     let rendered = e.render().to_string();
-    let first = rendered.lines().next().unwrap_or("invalid arguments");
-    let first = first.strip_prefix("error: ").unwrap_or(first);
-    eprintln!("graspbench: error: {first}");
+    let message: Vec<&str> = rendered
+        .lines()
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+        .collect();
+    let message = message.join(" ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    eprintln!("graspbench: error: {message}");
     ExitCode::from(2)
 }

@@ -45,7 +45,7 @@ pub fn num(x: Option<f64>) -> String {
     match x {
         None => "-".into(),
         Some(x) if x.is_nan() => "nan".into(),
-        Some(x) if x == 0.0 => "0".into(),
+        Some(0.0) => "0".into(),
         Some(x) if (1e-3..1e6).contains(&x.abs()) => format!("{x:.6}"),
         Some(x) => format!("{x:.3e}"),
     }
