@@ -13,6 +13,9 @@
 //! * [`verify`] — recompute residual, cone violation and σ from any solver's forces.
 //! * [`solver`] — the prepare-once / solve-many interface and the registry of methods.
 //! * [`socp`] — the reference SOCP (clarabel).
+//! * [`ray_shooting`] — iterative ray shooting (column generation priced by the oracle), cold or
+//!   warm-started, with certified bounds.
+//! * [`lp`] — the linearized-cone LP baselines, inner (feasible) and outer (relaxation).
 //! * [`random`] — seeded force-closure grasps and wrench directions.
 //!
 //! ```
@@ -31,16 +34,20 @@
 //! ```
 
 pub mod io;
+pub mod lp;
 pub mod model;
 pub mod oracle;
 pub mod random;
+pub mod ray_shooting;
 pub mod socp;
 pub mod solution;
 pub mod solver;
 pub mod verify;
 
+pub use lp::{LpInner, LpOuter, LpPrepared, LpSettings};
 pub use model::{Contact, ContactForce, Grasp, GraspError, Magnitude, Wrench, WrenchFrame};
 pub use oracle::{SupportOracle, SupportPoint, WrenchSet};
+pub use ray_shooting::{Basis, RayShooting, RayShootingSettings};
 pub use socp::{Socp, SocpSettings};
 pub use solution::{Solution, SolverError, Status};
 pub use solver::{CommonSettings, ForceDistributor, PreparedGrasp, SolverChoice, SolverKind};

@@ -251,7 +251,7 @@ impl WrenchSet {
     #[inline]
     fn contact_support(&self, i: usize, u: &Wrench) -> (f64, [f64; 4]) {
         let c = &self.contacts[i];
-        c.support(&(c.map.transpose() * u), self.magnitude.is_normal())
+        c.support(&(c.map.tr_mul(u)), self.magnitude.is_normal())
     }
 }
 

@@ -25,6 +25,9 @@ pub enum Status {
     Infeasible,
     /// The iteration limit was reached; the bounds and forces so far are reported.
     IterationLimit,
+    /// Progress stopped short of the requested accuracy (typically a gap below what rounding
+    /// allows); the certified bounds and forces so far are reported.
+    Stalled,
     /// The method broke down numerically; nothing reported should be trusted beyond `verify`.
     NumericalFailure,
 }
@@ -37,6 +40,7 @@ impl Status {
             Status::ReducedAccuracy => "reduced-accuracy",
             Status::Infeasible => "infeasible",
             Status::IterationLimit => "iteration-limit",
+            Status::Stalled => "stalled",
             Status::NumericalFailure => "numerical-failure",
         }
     }

@@ -9,8 +9,10 @@
 use std::fmt;
 use std::str::FromStr;
 
+use crate::lp::{LpInner, LpOuter, LpSettings};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::WrenchSet;
+use crate::ray_shooting::{RayShooting, RayShootingSettings};
 use crate::socp::{Socp, SocpSettings};
 use crate::solution::{Solution, SolverError};
 
@@ -46,16 +48,30 @@ impl<P: PreparedGrasp + ?Sized> PreparedGrasp for Box<P> {
 pub enum SolverKind {
     /// The clarabel SOCP ([`crate::socp`]).
     Socp,
+    /// Iterative ray shooting, cold start ([`crate::ray_shooting`]).
+    RayShooting,
+    /// The inner (conservative) linearized-cone LP ([`crate::lp`]).
+    LpInner,
+    /// The outer (relaxation) linearized-cone LP ([`crate::lp`]).
+    LpOuter,
 }
 
 impl SolverKind {
     /// Every method, in the order they are documented.
-    pub const ALL: [SolverKind; 1] = [SolverKind::Socp];
+    pub const ALL: [SolverKind; 4] = [
+        SolverKind::Socp,
+        SolverKind::RayShooting,
+        SolverKind::LpInner,
+        SolverKind::LpOuter,
+    ];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
         match self {
             SolverKind::Socp => "socp",
+            SolverKind::RayShooting => "ray-shooting",
+            SolverKind::LpInner => "lp-inner",
+            SolverKind::LpOuter => "lp-outer",
         }
     }
 }
@@ -99,6 +115,12 @@ pub struct CommonSettings {
 pub enum SolverChoice {
     /// The clarabel SOCP.
     Socp(SocpSettings),
+    /// Iterative ray shooting.
+    RayShooting(RayShootingSettings),
+    /// The inner linearized-cone LP.
+    LpInner(LpSettings),
+    /// The outer linearized-cone LP.
+    LpOuter(LpSettings),
 }
 
 impl SolverChoice {
@@ -112,6 +134,18 @@ impl SolverChoice {
                 }
                 SolverChoice::Socp(s)
             }
+            SolverKind::RayShooting => {
+                let mut s = RayShootingSettings::default();
+                if let Some(t) = common.tolerance {
+                    s.tolerance = t;
+                }
+                if let Some(n) = common.max_iterations {
+                    s.max_iterations = n;
+                }
+                SolverChoice::RayShooting(s)
+            }
+            SolverKind::LpInner => SolverChoice::LpInner(lp_settings(common)),
+            SolverKind::LpOuter => SolverChoice::LpOuter(lp_settings(common)),
         }
     }
 
@@ -119,6 +153,9 @@ impl SolverChoice {
     pub fn kind(&self) -> SolverKind {
         match self {
             SolverChoice::Socp(_) => SolverKind::Socp,
+            SolverChoice::RayShooting(_) => SolverKind::RayShooting,
+            SolverChoice::LpInner(_) => SolverKind::LpInner,
+            SolverChoice::LpOuter(_) => SolverKind::LpOuter,
         }
     }
 
@@ -130,6 +167,26 @@ impl SolverChoice {
     ) -> Result<Box<dyn PreparedGrasp>, SolverError> {
         Ok(match self {
             SolverChoice::Socp(s) => Box::new(Socp::new(*s).prepare(grasp, magnitude)?),
+            SolverChoice::RayShooting(s) => {
+                Box::new(RayShooting::new(*s).prepare(grasp, magnitude)?)
+            }
+            SolverChoice::LpInner(s) => Box::new(LpInner::new(*s).prepare(grasp, magnitude)?),
+            SolverChoice::LpOuter(s) => Box::new(LpOuter::new(*s).prepare(grasp, magnitude)?),
         })
     }
+}
+
+/// The LP settings with defaults overridden by `common`.
+fn lp_settings(common: &CommonSettings) -> LpSettings {
+    let mut s = LpSettings::default();
+    if let Some(t) = common.tolerance {
+        s.tolerance = t;
+    }
+    if let Some(k) = common.generators {
+        s.generators = k;
+    }
+    if let Some(n) = common.max_iterations {
+        s.max_iterations = u32::try_from(n).unwrap_or(u32::MAX);
+    }
+    s
 }

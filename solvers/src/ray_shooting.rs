@@ -1,0 +1,863 @@
+//! Iterative ray shooting: where the ray along the required wrench leaves the grasp wrench set,
+//! by the revised simplex method with column generation, the support oracle doing the pricing.
+//!
+//! σ* is the gauge of `W` at `d` (method.md §2): the master problem is the LP
+//!
+//! ```text
+//!     σ* = min Σ_j λ_j   s.t.  Σ_j λ_j s_j = d,  λ ≥ 0,  s_j ∈ W
+//! ```
+//!
+//! over the (infinitely many) points of `W`. A basis holds six points `B = [b_1 … b_6]` whose cone
+//! contains `d`; its weights `λ = B⁻¹d ≥ 0` give feasible, balanced forces `Σ λ_j f^(j)` and the
+//! upper bound `σ_up = Σ λ_j`; its facet normal `u = B⁻ᵀ1` (the hyperplane `uᵀw = 1` through the six
+//! points) goes to the oracle, and `h = h_W(u)` certifies the lower bound `σ_lo = uᵀd / h` — so the
+//! relative gap `σ_up/σ_lo − 1` is exactly `h − 1`. While `h > 1 + ε` the support point `s_W(u)` lies
+//! beyond the facet and enters the basis in place of the column the ratio test picks (the one whose
+//! removal keeps `d` in the cone). Geometrically: the ray crosses the facet `conv(B)`; the support
+//! point beyond it replaces the vertex whose removal keeps the ray crossing.
+//!
+//! **Cold start** (no preparation): six artificial columns `sign(d_k) e_k` with a large cost `M`
+//! (Big-M); they leave as support points come in. If pricing finds nothing while an artificial column
+//! still carries weight, either `M` was too small (it grows ×100) or `d` is infeasible: the phase-one
+//! direction `u_I = B⁻ᵀ c_I` (cost 1 on artificials, 0 elsewhere) then has `h_W(u_I) ≈ 0 < u_Iᵀd`,
+//! which is returned as the certificate.
+//!
+//! **Warm start** from a given basis (a previous answer's, or a hierarchy facet): if `d` is still in
+//! its cone the primal loop starts at once. Otherwise the basis is dual feasible (`h_W(u) ≈ 1`) but
+//! primal infeasible (`λ_r < 0`), and *dual simplex* pivots restore it: the dual moves along
+//! `u(t) = u − tρ_r` (`ρ_r = B⁻ᵀe_r`, which raises the dual objective `dᵀu` since `ρ_rᵀd = λ_r < 0`)
+//! until a point of `W` becomes tight, `h_W(u(t*)) = h_W(u)`; that support point replaces column r.
+//! `t*` is found by a safeguarded Newton iteration on the convex function `t ↦ h_W(u(t))`, whose
+//! derivative is `−ρ_rᵀ s(t)`. Along a slowly varying wrench this takes zero or one pivot per query.
+//!
+//! Numerics: `B⁻¹` is updated by rank-one (eta) updates and refactorized from `B` every
+//! `refactor_every` pivots, when the equilibrium residual `‖Bλ − d‖` grows, and before the forces are
+//! assembled. The ratio test is Harris' two-pass test, which among near-ties leaves the column
+//! with the largest pivot element; degenerate pivots (λ_r = 0, frequent for `normal-sum`, whose
+//! `W` is the hull of 4-dimensional pieces) change `u` and so cannot repeat a basis without the
+//! lower bound stalling, which the iteration limit bounds.
+//!
+//! Pricing is stabilized by dual smoothing (Wentges 1997): the oracle is first called at a point
+//! between the current basis normal `u` and the dual point of the best lower bound so far; its
+//! support point enters if it improves on the basis (`uᵀs > 1`), else `u` itself is priced. On
+//! random 4-contact grasps this cuts the pivots to a 1e-6 gap by about 30% for `normal-max`
+//! (77 → 54) and slightly for `normal-sum` (42 → 39).
+//!
+//! Every oracle call also yields a certified lower bound; the best one is kept. Every answer is
+//! feasible and balances `d` up to rounding (the forces are non-negative combinations of support
+//! points' forces), and is certified within the reported gap.
+
+use std::time::Instant;
+
+use nalgebra::{Matrix6, Vector6};
+use serde::{Deserialize, Serialize};
+
+use crate::model::{Grasp, Magnitude, Wrench};
+use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
+use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solver::{ForceDistributor, PreparedGrasp};
+
+/// Settings of the ray-shooting solver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RayShootingSettings {
+    /// Certified relative gap `σ_up/σ_lo − 1` at which to stop.
+    pub tolerance: f64,
+    /// Pivot limit (primal and dual pivots together).
+    pub max_iterations: usize,
+    /// Refactorize `B⁻¹` from `B` after this many rank-one updates.
+    pub refactor_every: usize,
+    /// Initial cost of an artificial column in the cold start (per unit of scaled wrench).
+    pub big_m: f64,
+    /// `PreparedGrasp::solve` warm-starts from the previous answer's basis.
+    pub warm_start: bool,
+    /// Record a per-iteration trace (bounds, gap, time), readable with
+    /// [`RayShootingPrepared::trace`].
+    pub trace: bool,
+    /// Dual smoothing weight α ∈ [0, 1): price at `α π_best + (1 − α) u`, where `π_best` is the
+    /// dual point of the best lower bound so far (Wentges, "Weighted Dantzig–Wolfe
+    /// decomposition", 1997). 0 prices at the basis normal `u` alone.
+    pub dual_smoothing: f64,
+}
+
+impl Default for RayShootingSettings {
+    fn default() -> Self {
+        RayShootingSettings {
+            tolerance: 1e-6,
+            max_iterations: 1000,
+            refactor_every: 24,
+            big_m: 1e4,
+            warm_start: false,
+            trace: false,
+            dual_smoothing: 0.4,
+        }
+    }
+}
+
+impl RayShootingSettings {
+    /// Checks the ranges.
+    pub fn validate(&self) -> Result<(), SolverError> {
+        let bad = |m: String| Err(SolverError::InvalidSettings(m));
+        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
+            return bad(format!(
+                "ray-shooting tolerance must be positive, got {}",
+                self.tolerance
+            ));
+        }
+        if self.max_iterations == 0 {
+            return bad("ray-shooting max_iterations must be positive".into());
+        }
+        if self.refactor_every == 0 {
+            return bad("ray-shooting refactor_every must be positive".into());
+        }
+        if !(0.0..1.0).contains(&self.dual_smoothing) {
+            return bad(format!(
+                "ray-shooting dual_smoothing must be in [0, 1), got {}",
+                self.dual_smoothing
+            ));
+        }
+        if !(self.big_m > 1.0 && self.big_m.is_finite()) {
+            return bad(format!(
+                "ray-shooting big_m must be > 1, got {}",
+                self.big_m
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The iterative ray-shooting solver.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RayShooting {
+    /// Its settings.
+    pub settings: RayShootingSettings,
+}
+
+impl RayShooting {
+    /// A ray-shooting solver with the given settings.
+    pub fn new(settings: RayShootingSettings) -> RayShooting {
+        RayShooting { settings }
+    }
+}
+
+impl ForceDistributor for RayShooting {
+    type Prepared = RayShootingPrepared;
+
+    fn name(&self) -> &'static str {
+        "ray-shooting"
+    }
+
+    /// No geometric preparation: only the oracle and the workspace are set up.
+    fn prepare(
+        &self,
+        grasp: &Grasp,
+        magnitude: Magnitude,
+    ) -> Result<RayShootingPrepared, SolverError> {
+        self.settings.validate()?;
+        let set = WrenchSet::new(grasp, magnitude);
+        Ok(RayShootingPrepared::new(set, self.settings))
+    }
+}
+
+/// Six points of `W` (scaled coordinates) with the forces that produce them: a simplex basis, the
+/// state a warm start resumes from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Basis {
+    /// The points as columns.
+    pub wrenches: Matrix6<f64>,
+    /// Column j's per-contact forces are `forces[j*m .. (j+1)*m]` (scaled spin).
+    pub forces: Vec<[f64; 4]>,
+}
+
+impl Basis {
+    /// A basis from six support points (all of one grasp).
+    pub fn from_points(points: &[SupportPoint; 6]) -> Basis {
+        let mut wrenches = Matrix6::zeros();
+        let mut forces = Vec::with_capacity(6 * points[0].forces.len());
+        for (j, p) in points.iter().enumerate() {
+            wrenches.set_column(j, &p.wrench);
+            forces.extend_from_slice(&p.forces);
+        }
+        Basis { wrenches, forces }
+    }
+}
+
+/// One row of the per-iteration trace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TraceRow {
+    /// Pivots so far.
+    pub iteration: usize,
+    /// Oracle calls so far.
+    pub oracle_calls: usize,
+    /// Best certified lower bound so far.
+    pub lower_bound: f64,
+    /// Current certified upper bound (`None` while artificial columns carry weight or the basis
+    /// does not hold `d`).
+    pub upper_bound: Option<f64>,
+    /// `upper/lower − 1` where both exist.
+    pub gap: Option<f64>,
+    /// Time since the start of the solve, µs.
+    pub time_us: f64,
+}
+
+/// A grasp prepared for ray shooting: the oracle, a reusable workspace and the last basis.
+pub struct RayShootingPrepared {
+    set: WrenchSet,
+    settings: RayShootingSettings,
+    simplex: Simplex,
+    last: Option<Basis>,
+    /// The scaled wrench `last` was computed for: a point its cone holds.
+    last_wrench: Option<Wrench>,
+    trace: Vec<TraceRow>,
+}
+
+/// Where a solve starts.
+enum Start<'a> {
+    Cold,
+    Given(&'a Basis),
+    Last,
+}
+
+/// How the engine ended.
+enum Outcome {
+    Converged,
+    IterationLimit,
+    Stalled,
+    Infeasible(Wrench),
+    Numerical,
+    /// The warm basis is of no use (singular, or too far from the new ray): start cold.
+    ColdRestart,
+}
+
+/// The simplex state: basis columns, their forces, `B⁻¹`, weights and costs.
+struct Simplex {
+    m: usize,
+    cols: Matrix6<f64>,
+    forces: Vec<[f64; 4]>,
+    artificial: [bool; 6],
+    cost: Vector6<f64>,
+    binv: Matrix6<f64>,
+    lambda: Vector6<f64>,
+    updates: usize,
+    support: SupportPoint,
+    iterations: usize,
+    oracle_calls: usize,
+    lower: f64,
+    /// The dual point `u/h_W(u)` that certified `lower`.
+    best_dual: Wrench,
+    infeasible: Option<Wrench>,
+}
+
+impl RayShootingPrepared {
+    fn new(set: WrenchSet, settings: RayShootingSettings) -> RayShootingPrepared {
+        let m = set.contact_count();
+        RayShootingPrepared {
+            simplex: Simplex::new(m),
+            set,
+            settings,
+            last: None,
+            last_wrench: None,
+            trace: Vec::new(),
+        }
+    }
+
+    /// The trace of the last solve (empty unless `settings.trace`).
+    pub fn trace(&self) -> &[TraceRow] {
+        &self.trace
+    }
+
+    /// The basis the last successful solve ended on.
+    pub fn last_basis(&self) -> Option<&Basis> {
+        self.last.as_ref()
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &RayShootingSettings {
+        &self.settings
+    }
+
+    /// Changes the settings (for example the tolerance between queries).
+    pub fn set_settings(&mut self, settings: RayShootingSettings) -> Result<(), SolverError> {
+        settings.validate()?;
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Solves from the artificial basis, using nothing from earlier queries.
+    pub fn solve_cold(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
+        self.run(wrench, Start::Cold)
+    }
+
+    /// Solves starting from `basis` (six points of this grasp's `W`, e.g. a previous answer's
+    /// basis or a hierarchy facet). Falls back to a cold start if the basis is singular.
+    pub fn solve_warm(&mut self, wrench: &Wrench, basis: &Basis) -> Result<Solution, SolverError> {
+        if basis.forces.len() != 6 * self.set.contact_count() {
+            return Err(SolverError::InvalidWarmStart(format!(
+                "basis carries forces for {} contacts, the grasp has {}",
+                basis.forces.len() / 6,
+                self.set.contact_count()
+            )));
+        }
+        if basis.wrenches.iter().any(|x| !x.is_finite()) {
+            return Err(SolverError::InvalidWarmStart(
+                "basis has non-finite entries".into(),
+            ));
+        }
+        self.run(wrench, Start::Given(basis))
+    }
+
+    /// Warm-starts from the last answer's basis when there is one, else starts cold.
+    pub fn solve_from_last(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
+        self.run(wrench, Start::Last)
+    }
+
+    fn run(&mut self, wrench: &Wrench, start_from: Start) -> Result<Solution, SolverError> {
+        check_wrench(wrench)?;
+        let start = Instant::now();
+        let d = self.set.scale_wrench(wrench);
+        let m = self.set.contact_count();
+        self.trace.clear();
+        if d.iter().all(|x| *x == 0.0) {
+            let mut out = Solution::with_status(Status::Solved);
+            out.sigma = Some(0.0);
+            out.lower_bound = Some(0.0);
+            out.upper_bound = Some(0.0);
+            out.contacts = self.set.to_contact_forces(&vec![[0.0; 4]; m]);
+            out.set_time(start.elapsed());
+            return Ok(out);
+        }
+        let trace = if self.settings.trace {
+            Some((&mut self.trace, start))
+        } else {
+            None
+        };
+        let (warm, anchor) = match start_from {
+            Start::Cold => (None, None),
+            Start::Given(b) => (Some(b), None),
+            Start::Last => (self.last.as_ref(), self.last_wrench),
+        };
+        let outcome = self
+            .simplex
+            .solve(&self.set, &self.settings, &d, warm, anchor, trace);
+        let s = &self.simplex;
+        let status = match outcome {
+            Outcome::Converged => Status::Solved,
+            Outcome::IterationLimit => Status::IterationLimit,
+            Outcome::Stalled => Status::Stalled,
+            Outcome::Infeasible(_) => Status::Infeasible,
+            Outcome::Numerical | Outcome::ColdRestart => Status::NumericalFailure,
+        };
+        let mut out = Solution::with_status(status);
+        out.iterations = s.iterations;
+        out.oracle_calls = s.oracle_calls;
+        if s.lower > 0.0 {
+            out.lower_bound = Some(s.lower);
+        }
+        if let Outcome::Infeasible(u) = outcome {
+            out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
+            out.lower_bound = None;
+        } else if s.holds_real_solution() {
+            let forces = s.assemble_forces();
+            let sigma = self.set.sigma(&forces);
+            out.sigma = Some(sigma);
+            out.upper_bound = Some(sigma);
+            out.contacts = self.set.to_contact_forces(&forces);
+            if matches!(
+                outcome,
+                Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled
+            ) {
+                // Reuse the stored basis' allocation: warm starts stay allocation-free.
+                match &mut self.last {
+                    Some(last) => {
+                        last.wrenches = s.cols;
+                        last.forces.copy_from_slice(&s.forces);
+                    }
+                    None => self.last = Some(s.basis()),
+                }
+                self.last_wrench = Some(d);
+            }
+        }
+        out.set_time(start.elapsed());
+        Ok(out)
+    }
+}
+
+impl PreparedGrasp for RayShootingPrepared {
+    fn wrench_set(&self) -> &WrenchSet {
+        &self.set
+    }
+
+    fn solve(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
+        if self.settings.warm_start {
+            self.solve_from_last(wrench)
+        } else {
+            self.solve_cold(wrench)
+        }
+    }
+}
+
+/// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
+const FEASIBILITY: f64 = 1e-12;
+const PIVOT: f64 = 1e-11;
+const RESIDUAL_REFACTOR: f64 = 1e-11;
+/// Pivots without any change of either bound after which a solve is declared stalled.
+const STALL_PIVOTS: usize = 40;
+/// Dual simplex pivots a warm start may take before it falls back to a cold start: a basis far
+/// from the new ray is left faster from the artificial basis than by walking the dual boundary.
+const DUAL_PIVOTS: usize = 16;
+
+impl Simplex {
+    fn new(m: usize) -> Simplex {
+        Simplex {
+            m,
+            cols: Matrix6::zeros(),
+            forces: vec![[0.0; 4]; 6 * m],
+            artificial: [true; 6],
+            cost: Vector6::zeros(),
+            binv: Matrix6::identity(),
+            lambda: Vector6::zeros(),
+            updates: 0,
+            support: SupportPoint::new(m),
+            iterations: 0,
+            oracle_calls: 0,
+            lower: 0.0,
+            best_dual: Wrench::zeros(),
+            infeasible: None,
+        }
+    }
+
+    fn basis(&self) -> Basis {
+        Basis {
+            wrenches: self.cols,
+            forces: self.forces.clone(),
+        }
+    }
+
+    fn has_artificial_weight(&self, scale: f64) -> bool {
+        (0..6).any(|j| self.artificial[j] && self.lambda[j] > FEASIBILITY * scale)
+    }
+
+    fn holds_real_solution(&self) -> bool {
+        let scale = self.lambda.abs().sum();
+        !self.has_artificial_weight(scale) && self.lambda.min() >= -1e-9 * scale
+    }
+
+    /// `Σ_j λ_j⁺ f^(j)` over the real columns.
+    fn assemble_forces(&self) -> Vec<[f64; 4]> {
+        let m = self.m;
+        let mut total = vec![[0.0; 4]; m];
+        for j in 0..6 {
+            let w = self.lambda[j];
+            if self.artificial[j] || w <= 0.0 {
+                continue;
+            }
+            for (t, f) in total.iter_mut().zip(&self.forces[j * m..(j + 1) * m]) {
+                for k in 0..4 {
+                    t[k] += w * f[k];
+                }
+            }
+        }
+        total
+    }
+
+    /// Calls the oracle at `u`, counts it, and keeps the lower bound it certifies. Returns `h`.
+    fn price(&mut self, set: &WrenchSet, u: &Wrench, d: &Wrench) -> f64 {
+        set.support(u, &mut self.support);
+        self.oracle_calls += 1;
+        let h = self.support.value;
+        let ud = u.dot(d);
+        if h > 0.0 {
+            if ud > 0.0 && ud / h > self.lower {
+                self.lower = ud / h;
+                self.best_dual = u / h;
+            }
+        } else if ud > 0.0 {
+            // h_W(u) = 0 < uᵀd: no point of W has uᵀw > 0, yet d does.
+            self.infeasible = Some(*u);
+        }
+        h
+    }
+
+    fn load_artificial(&mut self, d: &Wrench, big_m: f64) {
+        self.cols = Matrix6::zeros();
+        for k in 0..6 {
+            let sign = if d[k] < 0.0 { -1.0 } else { 1.0 };
+            self.cols[(k, k)] = sign;
+        }
+        // diag(±1) is its own inverse.
+        self.binv = self.cols;
+        self.artificial = [true; 6];
+        self.cost = Vector6::repeat(big_m);
+        self.updates = 0;
+    }
+
+    fn load_basis(&mut self, basis: &Basis) -> bool {
+        self.cols = basis.wrenches;
+        self.forces.copy_from_slice(&basis.forces);
+        self.artificial = [false; 6];
+        self.cost = Vector6::repeat(1.0);
+        self.refactor()
+    }
+
+    /// `B⁻¹` from `B` by LU; false when `B` is numerically singular.
+    fn refactor(&mut self) -> bool {
+        self.updates = 0;
+        match self.cols.lu().try_inverse() {
+            Some(inv) if inv.iter().all(|x| x.is_finite()) => {
+                self.binv = inv;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Replaces column `r` by the current support point, updating `B⁻¹` by an eta matrix.
+    fn pivot(&mut self, r: usize, alpha: &Vector6<f64>) {
+        let m = self.m;
+        self.cols.set_column(r, &self.support.wrench);
+        self.forces[r * m..(r + 1) * m].copy_from_slice(&self.support.forces);
+        self.artificial[r] = false;
+        self.cost[r] = 1.0;
+        let pivot_row = self.binv.row(r) / alpha[r];
+        for i in 0..6 {
+            if i == r {
+                self.binv.set_row(i, &pivot_row);
+            } else if alpha[i] != 0.0 {
+                let row = self.binv.row(i) - pivot_row * alpha[i];
+                self.binv.set_row(i, &row);
+            }
+        }
+        self.updates += 1;
+        self.iterations += 1;
+    }
+
+    /// λ = B⁻¹d, refactorizing first when due or when the residual has grown.
+    fn update_weights(&mut self, d: &Wrench, refactor_every: usize) -> bool {
+        if self.updates >= refactor_every && !self.refactor() {
+            return false;
+        }
+        self.lambda = self.binv * d;
+        let residual = (self.cols * self.lambda - d).norm();
+        if residual > RESIDUAL_REFACTOR * d.norm() && self.updates > 0 {
+            if !self.refactor() {
+                return false;
+            }
+            self.lambda = self.binv * d;
+        }
+        self.lambda.iter().all(|x| x.is_finite())
+    }
+
+    /// Harris' two-pass ratio test for entering column `alpha = B⁻¹s`: the leaving row.
+    fn ratio_test(&self, alpha: &Vector6<f64>) -> Option<usize> {
+        let scale = self.lambda.abs().sum();
+        let alpha_min = PIVOT * alpha.amax();
+        let slack = FEASIBILITY * scale;
+        let mut theta_max = f64::INFINITY;
+        for j in 0..6 {
+            if alpha[j] > alpha_min {
+                theta_max = theta_max.min((self.lambda[j].max(0.0) + slack) / alpha[j]);
+            }
+        }
+        if !theta_max.is_finite() {
+            return None;
+        }
+        let mut best: Option<usize> = None;
+        for j in 0..6 {
+            if alpha[j] > alpha_min
+                && self.lambda[j].max(0.0) / alpha[j] <= theta_max
+                && best.is_none_or(|b| alpha[j] > alpha[b])
+            {
+                best = Some(j);
+            }
+        }
+        best
+    }
+
+    fn record(&self, trace: &mut Option<(&mut Vec<TraceRow>, Instant)>, upper: Option<f64>) {
+        if let Some((rows, start)) = trace {
+            rows.push(TraceRow {
+                iteration: self.iterations,
+                oracle_calls: self.oracle_calls,
+                lower_bound: self.lower,
+                upper_bound: upper,
+                gap: upper
+                    .filter(|_| self.lower > 0.0)
+                    .map(|u| u / self.lower - 1.0),
+                time_us: start.elapsed().as_secs_f64() * 1e6,
+            });
+        }
+    }
+
+    fn solve(
+        &mut self,
+        set: &WrenchSet,
+        settings: &RayShootingSettings,
+        d: &Wrench,
+        warm: Option<&Basis>,
+        anchor: Option<Wrench>,
+        mut trace: Option<(&mut Vec<TraceRow>, Instant)>,
+    ) -> Outcome {
+        self.iterations = 0;
+        self.oracle_calls = 0;
+        self.infeasible = None;
+        // A dual point π with h_W(π) = 1 certifies σ*(d) ≥ πᵀd for every d. Warm starts keep the
+        // previous query's best one: for a nearby wrench it is nearly tight at no oracle cost.
+        // Cold starts use nothing from earlier queries.
+        self.lower = 0.0;
+        if warm.is_some() {
+            self.lower = self.best_dual.dot(d).max(0.0);
+        } else {
+            self.best_dual = Wrench::zeros();
+        }
+        let mut warm_ok = false;
+        if let Some(basis) = warm {
+            warm_ok = self.load_basis(basis);
+        }
+        if !warm_ok {
+            self.load_artificial(d, settings.big_m);
+        }
+        if !self.update_weights(d, settings.refactor_every) {
+            return Outcome::Numerical;
+        }
+        if warm_ok && self.lambda.min() < -FEASIBILITY * self.lambda.abs().sum() {
+            // The previous query's wrench is in the basis cone; without one, the cone's axis is.
+            let anchor = anchor.unwrap_or_else(|| self.cols * Vector6::repeat(1.0));
+            match self.dual_phase(set, settings, d, anchor, &mut trace) {
+                Some(Outcome::Numerical | Outcome::ColdRestart) => {
+                    // The warm basis was unusable: start again from the artificial basis.
+                    self.load_artificial(d, settings.big_m);
+                    if !self.update_weights(d, settings.refactor_every) {
+                        return Outcome::Numerical;
+                    }
+                }
+                Some(done) => return done,
+                None => {}
+            }
+        }
+        self.primal_phase(set, settings, d, &mut trace)
+    }
+
+    /// Dual simplex pivots until `d` is in the basis cone (`None`), or an early outcome.
+    fn dual_phase(
+        &mut self,
+        set: &WrenchSet,
+        settings: &RayShootingSettings,
+        d: &Wrench,
+        anchor: Wrench,
+        trace: &mut Option<(&mut Vec<TraceRow>, Instant)>,
+    ) -> Option<Outcome> {
+        // Walk the segment from the anchor (a point the basis cone holds) to d: the row to leave
+        // is the first weight to reach zero along the way, so each pivot crosses one facet of the
+        // path — the parametric right-hand-side rule of the dual simplex.
+        let mut anchor = anchor;
+        loop {
+            let scale = self.lambda.abs().sum();
+            if self.lambda.min() >= -FEASIBILITY * scale {
+                return None;
+            }
+            if self.iterations >= DUAL_PIVOTS {
+                return Some(Outcome::ColdRestart);
+            }
+            if self.iterations >= settings.max_iterations {
+                return Some(Outcome::IterationLimit);
+            }
+            let at_anchor = self.binv * anchor;
+            let mut r = 0;
+            let mut step = f64::INFINITY;
+            for j in 0..6 {
+                if self.lambda[j] < -FEASIBILITY * scale {
+                    let from = at_anchor[j].max(0.0);
+                    let s = from / (from - self.lambda[j]);
+                    if s < step {
+                        step = s;
+                        r = j;
+                    }
+                }
+            }
+            anchor += (d - anchor) * step;
+            let u = self.binv.transpose() * self.cost;
+            let rho: Wrench = self.binv.row(r).transpose();
+            let level = self.price(set, &u, d);
+            if let Some(cert) = self.infeasible {
+                return Some(Outcome::Infeasible(cert));
+            }
+            self.record(trace, None);
+            // The best-priced point enters if it lies on d's side of the ridge (α_r < 0): it is
+            // the point furthest beyond the facet, so it crosses with the most progress.
+            // Otherwise rotate the facet about the ridge toward d until it touches W.
+            let alpha = self.binv * self.support.wrench;
+            if !(alpha[r] < -PIVOT * alpha.amax()) {
+                if let Some(done) = self.rotate_about_ridge(set, settings, d, &u, &rho, level) {
+                    return Some(done);
+                }
+            }
+            let alpha = self.binv * self.support.wrench;
+            if !(alpha[r] < -PIVOT * alpha.amax()) {
+                return Some(Outcome::Numerical);
+            }
+            self.pivot(r, &alpha);
+            if !self.update_weights(d, settings.refactor_every) {
+                return Some(Outcome::Numerical);
+            }
+        }
+    }
+
+    /// Leaves in `self.support` a point of W beyond the ridge opposite column r on d's side:
+    /// the point where the facet, rotated about the ridge (`u(t) = u − tρ`, t > 0), first touches W
+    /// again at the current level `h_W(u)`. φ(t) = h_W(u(t)) − level is convex with φ(0) = 0, so
+    /// past its root the slope `−ρᵀs(t)` is positive: the point has a negative pivot element.
+    fn rotate_about_ridge(
+        &mut self,
+        set: &WrenchSet,
+        settings: &RayShootingSettings,
+        d: &Wrench,
+        u: &Wrench,
+        rho: &Wrench,
+        level: f64,
+    ) -> Option<Outcome> {
+        let (u, rho) = (*u, *rho);
+        // φ(t) = h_W(u − tρ) − level is convex with φ(0) = 0; find its root t* > 0.
+        let phi = |this: &mut Simplex, t: f64| this.price(set, &(u - rho * t), d) - level;
+        let mut lo = 0.0;
+        let mut t = 1.0;
+        let mut value = phi(self, t);
+        let mut doublings = 0;
+        while value <= 0.0 {
+            if let Some(cert) = self.infeasible {
+                return Some(Outcome::Infeasible(cert));
+            }
+            lo = t;
+            t *= 4.0;
+            doublings += 1;
+            if doublings > 30 {
+                // h_W(u − tρ) stays bounded while dᵀ(u − tρ) grows without bound.
+                return Some(Outcome::Infeasible(u - rho * t));
+            }
+            value = phi(self, t);
+        }
+        // Newton from the right (monotone for convex φ), bisection as the safeguard. The
+        // entering column is the support point at the right end, where φ > 0: beyond the
+        // level set, with a negative pivot element.
+        let mut support_at_t = true;
+        // The root is needed only well inside the requested gap: a support point slightly
+        // beyond the level set enters just as well.
+        let accuracy = (1e-3 * settings.tolerance).max(1e-13) * level;
+        for _ in 0..40 {
+            if value <= accuracy || t - lo <= 1e-14 * t {
+                break;
+            }
+            let slope = -rho.dot(&self.support.wrench);
+            let newton = t - value / slope;
+            let next = if support_at_t && slope > 0.0 && newton > lo && newton < t {
+                newton
+            } else {
+                0.5 * (lo + t)
+            };
+            let v = phi(self, next);
+            if v > 0.0 {
+                t = next;
+                value = v;
+                support_at_t = true;
+            } else {
+                lo = next;
+                support_at_t = false;
+            }
+        }
+        if !support_at_t {
+            phi(self, t);
+        }
+        None
+    }
+
+    /// Primal simplex with Big-M costs for any artificial columns.
+    fn primal_phase(
+        &mut self,
+        set: &WrenchSet,
+        settings: &RayShootingSettings,
+        d: &Wrench,
+        trace: &mut Option<(&mut Vec<TraceRow>, Instant)>,
+    ) -> Outcome {
+        // Stall detection: degenerate pivots (θ = 0) at the limit of rounding can revisit bases
+        // without changing either bound.
+        let mut best = (f64::INFINITY, 0.0);
+        let mut since_progress = 0;
+        loop {
+            let scale = self.lambda.abs().sum();
+            let artificial = self.has_artificial_weight(scale);
+            let u = self.binv.transpose() * self.cost;
+            // Price at the smoothed dual point (Wentges) first: its support point is taken if it
+            // improves on the current basis; otherwise ("mis-pricing") price at u itself.
+            let smooth = settings.dual_smoothing;
+            let mut h = f64::NAN;
+            if smooth > 0.0 && self.lower > 0.0 && !artificial {
+                let smoothed = self.best_dual * smooth + u * (1.0 - smooth);
+                self.price(set, &smoothed, d);
+                h = u.dot(&self.support.wrench);
+            }
+            if !(h > 1.0 + settings.tolerance * 1e-3) {
+                h = self.price(set, &u, d);
+            }
+            if let Some(cert) = self.infeasible {
+                return Outcome::Infeasible(cert);
+            }
+            let upper = (!artificial).then(|| self.real_weight());
+            self.record(trace, upper);
+            if let Some(up) = upper
+                && up <= self.lower * (1.0 + settings.tolerance)
+            {
+                return Outcome::Converged;
+            }
+            if self.iterations >= settings.max_iterations {
+                return Outcome::IterationLimit;
+            }
+            if let Some(up) = upper {
+                let progress = up < best.0 * (1.0 - 1e-15) || self.lower > best.1 * (1.0 + 1e-15);
+                best = (best.0.min(up), best.1.max(self.lower));
+                since_progress = if progress { 0 } else { since_progress + 1 };
+                if since_progress >= STALL_PIVOTS {
+                    return Outcome::Stalled;
+                }
+            }
+            // Reduced cost of the support point: 1 − h (its cost is 1, its price uᵀs = h).
+            if h <= 1.0 + settings.tolerance * 1e-3 {
+                if !artificial {
+                    // Nothing improves yet the gap is open: rounding has the last word.
+                    return Outcome::Converged;
+                }
+                // Artificial weight left at a Big-M optimum: infeasible, or M too small.
+                let phase_one: Vector6<f64> =
+                    Vector6::from_fn(|j, _| if self.artificial[j] { 1.0 } else { 0.0 });
+                let ui = self.binv.transpose() * phase_one;
+                let hi = self.price(set, &ui, d);
+                let uid = ui.dot(d);
+                if self.infeasible.is_some() || (uid > 0.0 && hi <= 1e-12 * uid) {
+                    return Outcome::Infeasible(ui);
+                }
+                if self.cost.max() > 1e15 {
+                    return Outcome::Numerical;
+                }
+                for j in 0..6 {
+                    if self.artificial[j] {
+                        self.cost[j] *= 100.0;
+                    }
+                }
+                continue;
+            }
+            let alpha = self.binv * self.support.wrench;
+            let Some(r) = self.ratio_test(&alpha) else {
+                return Outcome::Numerical;
+            };
+            self.pivot(r, &alpha);
+            if !self.update_weights(d, settings.refactor_every) {
+                return Outcome::Numerical;
+            }
+        }
+    }
+
+    fn real_weight(&self) -> f64 {
+        (0..6)
+            .filter(|&j| !self.artificial[j])
+            .map(|j| self.lambda[j].max(0.0))
+            .sum()
+    }
+}

@@ -1,0 +1,433 @@
+//! Iterative ray shooting against the SOCP reference: certified bounds that contain σ*, the
+//! requested gap, exact feasibility, infeasibility certificates, degenerate grasps, and warm starts.
+
+mod common;
+
+use grasp_solvers::random::{GraspSampler, Shape, unit_wrench, wrench_directions};
+use grasp_solvers::{
+    Contact, ForceDistributor, Grasp, Magnitude, PreparedGrasp, RayShooting, RayShootingSettings,
+    Socp, SocpSettings, Status, SupportOracle, Wrench, WrenchSet, verify,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn ray_shooting(tolerance: f64) -> RayShooting {
+    RayShooting::new(RayShootingSettings {
+        tolerance,
+        ..Default::default()
+    })
+}
+
+/// Checks one ray-shooting answer against the reference SOCP answer for the same query.
+fn check_against_reference(
+    label: &str,
+    set: &WrenchSet,
+    d: &Wrench,
+    sol: &grasp_solvers::Solution,
+    reference: &grasp_solvers::Solution,
+    tolerance: f64,
+) {
+    assert_eq!(sol.status, Status::Solved, "{label}");
+    let v = verify(set, d, &sol.contacts);
+    assert!(v.residual <= 1e-9, "{label}: {v:?}");
+    assert!(v.cone_violation <= 1e-12, "{label}: {v:?}");
+    let (lo, up) = (sol.lower_bound.unwrap(), sol.upper_bound.unwrap());
+    let sigma = sol.sigma.unwrap();
+    assert!((v.sigma - sigma).abs() <= 1e-12 * sigma, "{label}");
+    assert!(
+        up / lo - 1.0 <= tolerance,
+        "{label}: gap {} > {tolerance}",
+        up / lo - 1.0
+    );
+    // Both sides certified: ray shooting's upper bound is above the SOCP's dual bound, and its
+    // lower bound below the SOCP's σ (which is optimal to the reference tolerance).
+    let ref_lo = reference.lower_bound.unwrap();
+    let ref_sigma = reference.sigma.unwrap();
+    assert!(
+        up >= ref_lo * (1.0 - 1e-12),
+        "{label}: upper {up} < reference lower {ref_lo}"
+    );
+    assert!(
+        lo <= ref_sigma * (1.0 + 1e-8),
+        "{label}: lower {lo} > reference σ {ref_sigma}"
+    );
+    // σ within the requested gap of σ*.
+    let err = (sigma - ref_sigma) / ref_sigma;
+    assert!(
+        err <= tolerance + 1e-8,
+        "{label}: σ {sigma} vs σ* {ref_sigma}"
+    );
+}
+
+#[test]
+fn certified_and_within_gap_on_random_grasps() {
+    let families = [("soft", 0.0), ("hard", 1.0), ("mixed", 0.5)];
+    let mut iterations = vec![];
+    for (f, (name, hard)) in families.into_iter().enumerate() {
+        for contacts in [3, 4, 6, 8] {
+            let sampler = GraspSampler {
+                contacts,
+                hard_fraction: hard,
+                normal_noise: 0.15,
+                shape: if f == 1 {
+                    Shape::Box {
+                        half_extents: [1.0, 0.6, 0.4],
+                    }
+                } else {
+                    Shape::Sphere { radius: 1.0 }
+                },
+                ..Default::default()
+            };
+            let grasp = sampler
+                .sample_many(10 * f as u64 + contacts as u64, 1)
+                .unwrap()
+                .remove(0)
+                .grasp;
+            let mut rng = ChaCha8Rng::seed_from_u64(contacts as u64);
+            let wrenches = wrench_directions(&grasp, 4, &mut rng);
+            for magnitude in Magnitude::ALL {
+                let mut reference = Socp::new(SocpSettings::reference())
+                    .prepare(&grasp, magnitude)
+                    .unwrap();
+                let refs: Vec<_> = wrenches
+                    .iter()
+                    .map(|d| reference.solve(d).unwrap())
+                    .collect();
+                for tolerance in [1e-3, 1e-6, 1e-9] {
+                    let mut rs = ray_shooting(tolerance).prepare(&grasp, magnitude).unwrap();
+                    for (d, r) in wrenches.iter().zip(&refs) {
+                        assert!(r.status.is_solved());
+                        let sol = rs.solve(d).unwrap();
+                        let label = format!("{name} m={contacts} {magnitude} tol={tolerance:e}");
+                        check_against_reference(&label, rs.wrench_set(), d, &sol, r, tolerance);
+                        if tolerance == 1e-6 {
+                            iterations.push(sol.iterations);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    iterations.sort();
+    eprintln!(
+        "median pivots to 1e-6: {}",
+        iterations[iterations.len() / 2]
+    );
+}
+
+#[test]
+fn closed_forms_to_1e9() {
+    for unit in [1.0, 1000.0] {
+        let grasp = common::pinch(unit);
+        for (d, magnitude, expected) in common::closed_form_cases(unit) {
+            let mut rs = ray_shooting(1e-9).prepare(&grasp, magnitude).unwrap();
+            let sol = rs.solve(&d).unwrap();
+            assert_eq!(sol.status, Status::Solved);
+            let (lo, up) = (sol.lower_bound.unwrap(), sol.upper_bound.unwrap());
+            assert!(
+                lo <= expected * (1.0 + 1e-12) && up >= expected * (1.0 - 1e-12),
+                "{magnitude}: [{lo}, {up}] ∌ {expected}"
+            );
+            assert!((sol.sigma.unwrap() - expected).abs() <= 1e-9 * expected);
+        }
+    }
+}
+
+#[test]
+fn same_answer_in_millimetres() {
+    let sampler = GraspSampler::default();
+    let grasp = sampler.sample_many(5, 1).unwrap().remove(0).grasp;
+    let mm = Grasp::new(
+        grasp
+            .contacts()
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                Contact::new(
+                    i,
+                    (c.position() * 1000.0).into(),
+                    c.normal().into(),
+                    c.mu(),
+                    c.mu_spin() * 1000.0,
+                )
+                .unwrap()
+            })
+            .collect(),
+    )
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for magnitude in Magnitude::ALL {
+        let mut a = ray_shooting(1e-9).prepare(&grasp, magnitude).unwrap();
+        let mut b = ray_shooting(1e-9).prepare(&mm, magnitude).unwrap();
+        for _ in 0..5 {
+            let d = unit_wrench(&mut rng);
+            let mut d_mm = d;
+            for k in 3..6 {
+                d_mm[k] *= 1000.0;
+            }
+            let (sa, sb) = (a.solve(&d).unwrap(), b.solve(&d_mm).unwrap());
+            // Both certified within 1e-9 of the same σ*; rounding may change the pivot path.
+            assert!((sa.sigma.unwrap() - sb.sigma.unwrap()).abs() <= 2e-9 * sa.sigma.unwrap());
+        }
+    }
+}
+
+fn hard_pinch() -> Grasp {
+    Grasp::new(vec![
+        Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+        Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+    ])
+    .unwrap()
+}
+
+#[test]
+fn infeasible_wrench_has_a_checked_certificate() {
+    let grasp = hard_pinch();
+    let t = grasp.frame().matrix();
+    let t_inv_t = t.transpose().try_inverse().unwrap();
+    for magnitude in Magnitude::ALL {
+        let set = WrenchSet::new(&grasp, magnitude);
+        let mut rs = ray_shooting(1e-6).prepare(&grasp, magnitude).unwrap();
+        for d in [
+            Wrench::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
+            Wrench::new(0.3, -0.2, 0.1, -2.0, 0.0, 0.0),
+        ] {
+            let sol = rs.solve(&d).unwrap();
+            assert_eq!(sol.status, Status::Infeasible, "{magnitude} {d:?}");
+            assert!(sol.contacts.is_empty() && sol.sigma.is_none());
+            let u = Wrench::from(sol.certificate.unwrap());
+            assert!(u.dot(&d) > 0.0);
+            let us = t_inv_t * u;
+            assert!(
+                set.support_value(&us) <= 1e-9 * us.norm(),
+                "{magnitude}: h = {}",
+                set.support_value(&us)
+            );
+        }
+        // A feasible wrench of the same non-force-closure grasp is still solved.
+        let sol = rs
+            .solve(&Wrench::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
+            .unwrap();
+        assert_eq!(sol.status, Status::Solved);
+        let expected = match magnitude {
+            Magnitude::NormalSum => 2.0,
+            Magnitude::NormalMax => 1.0,
+            Magnitude::WeightedSum => 5f64.sqrt(),
+            Magnitude::WeightedMax => 5f64.sqrt() / 2.0,
+        };
+        assert!((sol.sigma.unwrap() - expected).abs() <= 1e-5 * expected);
+    }
+}
+
+#[test]
+fn symmetric_and_frictionless_grasps_do_not_stall() {
+    // Four fingers at ±x, ±y and two at ±z of a unit sphere, axis-aligned wrenches: many support
+    // points coincide or are co-planar (the degenerate case qhull needs joggling for).
+    let axes = [
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    for (mu, mu_spin) in [(0.5, 0.05), (0.5, 0.0), (0.0, 0.0)] {
+        let contacts = axes
+            .iter()
+            .enumerate()
+            .map(|(i, p)| Contact::new(i, *p, [-p[0], -p[1], -p[2]], mu, mu_spin).unwrap())
+            .collect();
+        let grasp = Grasp::new(contacts).unwrap();
+        for magnitude in Magnitude::ALL {
+            let mut rs = ray_shooting(1e-9).prepare(&grasp, magnitude).unwrap();
+            let mut reference = Socp::new(SocpSettings::reference())
+                .prepare(&grasp, magnitude)
+                .unwrap();
+            for k in 0..12 {
+                let mut d = Wrench::zeros();
+                d[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
+                let r = reference.solve(&d).unwrap();
+                let sol = rs.solve(&d).unwrap();
+                let label = format!("μ={mu} μs={mu_spin} {magnitude} axis {k}");
+                if r.status == Status::Infeasible {
+                    // Frictionless or hard contacts cannot twist or shear: both must agree.
+                    assert_eq!(sol.status, Status::Infeasible, "{label}");
+                    continue;
+                }
+                check_against_reference(&label, rs.wrench_set(), &d, &sol, &r, 1e-9);
+            }
+        }
+    }
+}
+
+#[test]
+fn bounds_improve_monotonically_in_the_trace() {
+    let grasp = GraspSampler::default()
+        .sample_many(11, 1)
+        .unwrap()
+        .remove(0)
+        .grasp;
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for magnitude in Magnitude::ALL {
+        let mut rs = RayShooting::new(RayShootingSettings {
+            tolerance: 1e-9,
+            trace: true,
+            ..Default::default()
+        })
+        .prepare(&grasp, magnitude)
+        .unwrap();
+        for d in wrench_directions(&grasp, 5, &mut rng) {
+            let sol = rs.solve(&d).unwrap();
+            let trace = rs.trace();
+            assert!(trace.len() > 1);
+            let mut previous_upper = f64::INFINITY;
+            for w in trace.windows(2) {
+                assert!(w[1].lower_bound >= w[0].lower_bound);
+                assert!(w[1].iteration >= w[0].iteration);
+            }
+            for row in trace {
+                if let Some(up) = row.upper_bound {
+                    // Harris' ratio test may trade a rounding-sized increase for stability.
+                    assert!(
+                        up <= previous_upper * (1.0 + 1e-10),
+                        "{magnitude}: σ_up rose"
+                    );
+                    assert!(up >= row.lower_bound * (1.0 - 1e-12));
+                    previous_upper = up;
+                }
+            }
+            let last = trace.last().unwrap();
+            assert!(last.gap.unwrap() <= 1e-9);
+            assert!(
+                (last.lower_bound - sol.lower_bound.unwrap()).abs() <= 1e-15 * last.lower_bound
+            );
+        }
+    }
+}
+
+#[test]
+fn warm_starts_follow_a_smooth_trajectory_in_few_pivots() {
+    for magnitude in Magnitude::ALL {
+        let mut pivots = vec![];
+        for seed in 0..3u64 {
+            let grasp = GraspSampler::default()
+                .sample_many(20 + seed, 1)
+                .unwrap()
+                .remove(0)
+                .grasp;
+            let mut warm = RayShooting::new(RayShootingSettings {
+                warm_start: true,
+                ..Default::default()
+            })
+            .prepare(&grasp, magnitude)
+            .unwrap();
+            let mut cold = ray_shooting(1e-6).prepare(&grasp, magnitude).unwrap();
+            // A smooth random trajectory: the direction turns by 5e-4 rad per query (0.5 rad/s
+            // at a 1 kHz control rate) and its size varies by up to ±20%.
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let a = unit_wrench(&mut rng);
+            let b = unit_wrench(&mut rng);
+            let b = (b - a * a.dot(&b)).normalize();
+            for step in 0..200 {
+                let t = step as f64 * 5e-4;
+                let scaled = a * t.cos() + b * t.sin();
+                let d = grasp
+                    .frame()
+                    .to_grasp_units(&(scaled * (1.0 + 0.2 * (30.0 * t).sin())));
+                let sol = warm.solve(&d).unwrap();
+                let reference = cold.solve(&d).unwrap();
+                assert_eq!(sol.status, Status::Solved, "{magnitude} step {step}");
+                let v = verify(warm.wrench_set(), &d, &sol.contacts);
+                assert!(v.passes(1e-9), "{v:?}");
+                assert!(sol.upper_bound.unwrap() / sol.lower_bound.unwrap() - 1.0 <= 1e-6);
+                // Both certified within 1e-6 of σ*, so within ~2e-6 of each other.
+                let gap = (sol.sigma.unwrap() - reference.sigma.unwrap()).abs()
+                    / reference.sigma.unwrap();
+                assert!(gap <= 2.1e-6, "{magnitude} step {step}: {gap}");
+                if step > 0 {
+                    pivots.push(sol.iterations);
+                }
+            }
+        }
+        pivots.sort();
+        let median = pivots[pivots.len() / 2];
+        let mean = pivots.iter().sum::<usize>() as f64 / pivots.len() as f64;
+        eprintln!(
+            "{magnitude}: warm-start pivots per query median {median}, mean {mean:.2}, max {}",
+            pivots.last().unwrap()
+        );
+        assert!(
+            median <= 2,
+            "{magnitude}: median {median} pivots per warm query"
+        );
+    }
+}
+
+#[test]
+fn warm_start_from_an_unrelated_basis_still_converges() {
+    let grasp = GraspSampler::default()
+        .sample_many(31, 1)
+        .unwrap()
+        .remove(0)
+        .grasp;
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for magnitude in Magnitude::ALL {
+        let mut rs = ray_shooting(1e-6).prepare(&grasp, magnitude).unwrap();
+        let mut reference = Socp::new(SocpSettings::reference())
+            .prepare(&grasp, magnitude)
+            .unwrap();
+        let first = unit_wrench(&mut rng);
+        rs.solve(&first).unwrap();
+        let basis = rs.last_basis().unwrap().clone();
+        for _ in 0..20 {
+            // Opposite and random directions: far outside the basis cone.
+            let d = unit_wrench(&mut rng);
+            for d in [d, -first] {
+                let sol = rs.solve_warm(&d, &basis).unwrap();
+                let r = reference.solve(&d).unwrap();
+                check_against_reference(
+                    &format!("{magnitude} warm"),
+                    rs.wrench_set(),
+                    &d,
+                    &sol,
+                    &r,
+                    1e-6,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn iteration_limit_reports_bounds_so_far() {
+    let grasp = GraspSampler::default()
+        .sample_many(2, 1)
+        .unwrap()
+        .remove(0)
+        .grasp;
+    let mut rs = RayShooting::new(RayShootingSettings {
+        tolerance: 1e-12,
+        max_iterations: 25,
+        ..Default::default()
+    })
+    .prepare(&grasp, Magnitude::NormalMax)
+    .unwrap();
+    let d = grasp
+        .frame()
+        .to_grasp_units(&unit_wrench(&mut ChaCha8Rng::seed_from_u64(1)));
+    let sol = rs.solve(&d).unwrap();
+    assert_eq!(sol.status, Status::IterationLimit);
+    if let (Some(lo), Some(up)) = (sol.lower_bound, sol.upper_bound) {
+        assert!(lo <= up);
+        let v = verify(rs.wrench_set(), &d, &sol.contacts);
+        assert!(v.passes(1e-9));
+    }
+    assert!(
+        RayShooting::new(RayShootingSettings {
+            tolerance: -1.0,
+            ..Default::default()
+        })
+        .prepare(&grasp, Magnitude::NormalMax)
+        .is_err()
+    );
+}
