@@ -15,6 +15,15 @@ pub fn pinch(unit: f64) -> Grasp {
     .unwrap()
 }
 
+/// The pinch of [`pinch`] with hard fingers (μ_s = 0): it cannot twist about its own axis.
+pub fn hard_pinch(unit: f64) -> Grasp {
+    Grasp::new(vec![
+        Contact::new(0, [-unit, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+        Contact::new(1, [unit, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+    ])
+    .unwrap()
+}
+
 /// (wrench in units of `unit`, magnitude, σ*) — method.md §7.
 pub fn closed_form_cases(unit: f64) -> Vec<(Wrench, Magnitude, f64)> {
     let force_z = Wrench::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
