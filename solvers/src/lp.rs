@@ -19,13 +19,14 @@
 //! * [`LpOuter`] (relaxation): the cone is replaced by `k` tangent half-spaces and, for the weighted
 //!   magnitudes (3b), the norm `‖f_i‖ ≤ t_i` by tangent half-spaces `vᵀx_i ≤ t_i` of the unit
 //!   ball. The LP's feasible set contains the true one, so `σ_outer ≤ σ*` — but its forces may
-//!   leave the true cones by up to the facets' overhang, and [`crate::verify`] reports it.
+//!   leave the true cones by up to the facets' overhang, and [`crate::verify()`] reports it.
 //!
 //! Generator placement, in the cone's own round coordinates. Write a contact's tangential/spin part
 //! as `y = (f2/μ, f3/μ, g4/μ_s')` (scaled spin `g4`, `μ_s' = μ_s/L`; hard fingers drop the last
-//! entry, so `y ∈ R²`); the cone is `‖y‖ ≤ f1`. A set `D` of unit directions `ŷ` (a regular
-//! `k`-gon for hard fingers; for soft fingers a Fibonacci sphere, a regular tetrahedron at `k = 4`;
-//! see [`unit_directions`]) gives
+//! entry, so `y ∈ R²`); the cone is `‖y‖ ≤ f1`. A set `D` of `k` unit directions `ŷ` (a regular
+//! `k`-gon for hard fingers; for soft fingers a Fibonacci sphere squashed towards the spin-free
+//! equator, with the two pure-spin poles, or a regular tetrahedron at `k = 4`: see
+//! [`unit_directions`] for why and what it gained) gives
 //!
 //! ```text
 //!     normal (3a), inner    g = [1, μ ŷ1, μ ŷ2, μ_s' ŷ3]                on the cap f1 = 1
@@ -42,22 +43,33 @@
 //! cap's chord error, which rim points alone leave at `1 − cos(θ_max/2)` (up to 6% at μ = 0.8).
 //! Frictionless contacts are exact in both LPs (`K_i` is a segment).
 //!
+//! The inner LP is handed to clarabel as its dual, `max uᵀd s.t. (G_i g_ij)ᵀu ≤ 1` (sum) or
+//! `≤ s_i, Σ s_i ≤ 1` (max), over `6 (+ m)` variables: the `α` are its
+//! multipliers. That halves the KKT system against the primal form (one variable and one
+//! nonnegativity row per generator) and measured about 2.3× faster at `k = 16`; each wrench then
+//! replaces the objective's six entries (`update_q`). The outer LP is solved as written, each
+//! wrench replacing its six equality right-hand sides (`update_b`). Both are built once in
+//! [`ForceDistributor::prepare`], presolve off, as [`crate::socp`] does.
+//!
 //! What is certified:
 //!
 //! * Upper bound (inner only). After the solve, negative round-off in `α` is clipped to 0, so every
-//!   force is an exact non-negative combination of points of `K_i`; the equilibrium residual
-//!   `r = d − Σ G_i f_i` left by the interior-point tolerance is then cancelled with the inner LP's
-//!   own answers for the twelve wrenches `±e_k`, solved once in `prepare`:
-//!   `α ← α + Σ_k |r_k| α(sign(r_k) e_k)`. The forces stay non-negative combinations of
-//!   generators and now balance `d` to `‖r‖` times the LP's tolerance (≈ 1e-17 relative), so
-//!   `σ(f)` is reported as a certified `upper_bound` (up to that second-order residual and floating
-//!   point). When an axis wrench the residual needs is itself out of the inner polytope's reach
-//!   (a grasp that is not force closure, or too few generators), the residual is left in place and
-//!   no upper bound is claimed.
-//! * Lower bound (both). clarabel's equality multipliers give `u = −z_eq`; for *any* `u`,
-//!   `uᵀd / h_W(u)` with the exact support function ([`crate::oracle`]) bounds σ* from below, so
-//!   one oracle call turns either LP's dual into a certified `lower_bound`. For the outer LP it is
-//!   at least `σ_outer` (since `h_W ≤ h_{W_outer}`), for the inner LP at most `σ_inner`.
+//!   force is an exact non-negative combination of points of `K_i`. clarabel leaves an equilibrium
+//!   residual `r = d − Σ G_i f_i` of its tolerance *relative to the size of the terms* `Σ α_ij
+//!   ‖G_i g_ij‖`, not to `‖d‖`: at tolerance 1e-10 the relative residual `‖r‖/‖d‖` measured median
+//!   2e-11 but up to 7e-9 over 8,000 random soft and hard queries (up to 7e-7 at the default 1e-8),
+//!   because generators cancel each other. So `r` is cancelled with the inner LP's own answers for
+//!   the twelve wrenches `±e_k`, solved once in `prepare`: `α ← α + Σ_k |r_k| α(sign(r_k) e_k)`.
+//!   The forces stay non-negative combinations of generators, now balance `d` to second order
+//!   (worst `‖r‖/‖d‖` measured 7e-15), and `σ(f)` is reported as a certified `upper_bound` (up to
+//!   that rounding). When an axis wrench the residual needs is itself out of the inner polytope's
+//!   reach (a grasp that is not force closure, or too few generators), the residual is left in
+//!   place and no upper bound is claimed.
+//! * Lower bound (both). Each LP's dual gives a direction `u`: the inner dual form's variables, the
+//!   outer LP's equality multipliers `u = −z_eq`. For *any* `u`, `uᵀd / h_W(u)` with the exact
+//!   support function ([`crate::oracle`]) bounds σ* from below, so one oracle call turns either
+//!   dual into a certified `lower_bound`. For the outer LP it is at least `σ_outer` (since
+//!   `h_W ≤ h_{W_outer}`, up to the LP's tolerance), for the inner LP at most `σ_inner`.
 //! * Infeasibility. A wrench is reported [`Status::Infeasible`] only when the LP's Farkas direction
 //!   `u` is confirmed by the exact oracle (`h_W(u) ≤ 1e-6 ‖u‖` in scaled coordinates while
 //!   `uᵀd > 0`). The inner polytope can miss wrenches the true cones reach; an inner LP that is
@@ -68,10 +80,33 @@
 //! outer one (for the weighted magnitudes the LP's magnitudes `max_v vᵀx_i` are below the true
 //! `‖x_i‖`, so `verify` may recompute a larger σ from the outer forces).
 //!
-//! Everything is built once in [`ForceDistributor::prepare`]; each wrench only replaces the six
-//! equality right-hand sides (`update_b`, presolve off) and re-solves, as [`crate::socp`] does.
-//! A second, simplex-based backend (minilp) was not added: on these sizes it measured no faster than
-//! clarabel's LP path (docs/crates.md), and clarabel's dual is what the certificates need.
+//! What to expect: relative error against σ* on random 4-contact grasps (10 seeded grasps × 20
+//! wrenches, normal-sum; tests/lp.rs prints a smaller table), median at `k` = 8 / 16 / 32 / 64
+//! generators — soft fingers, inner 8.5% / 3.7% / 1.6% / 0.94%, outer 20% / 6.3% / 2.4% / 1.0%;
+//! hard fingers 5% / 1.3% / 0.3% / 0.08% for both. Soft fingers converge like `1/k` (directions on
+//! a sphere), hard ones like `1/k²` (on a circle). On one thread, in the same run as the SOCP
+//! (medians of 500 solves, normal magnitudes), clarabel took about as long as the SOCP at `k = 8`,
+//! 1.4–1.8× its time at `k = 16` and 5–9× at `k = 64`, growing roughly linearly in `k`; `prepare`
+//! of the inner LP costs twelve extra solves (the axis answers). A simplex backend (minilp) was not tried here:
+//! docs/crates.md reports it no faster than clarabel's LP path on these sizes, and the
+//! certificates need a dual, which clarabel gives.
+//!
+//! ```
+//! use grasp_solvers::{Contact, ForceDistributor, Grasp, LpInner, LpOuter, Magnitude, PreparedGrasp,
+//!     Wrench};
+//!
+//! let grasp = Grasp::new(vec![
+//!     Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.02)?,
+//!     Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.02)?,
+//! ])?;
+//! let lift = Wrench::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0); // σ* = 2 under normal-sum
+//! let inner = LpInner::default().prepare(&grasp, Magnitude::NormalSum)?.solve(&lift)?;
+//! let outer = LpOuter::default().prepare(&grasp, Magnitude::NormalSum)?.solve(&lift)?;
+//! assert!(outer.sigma.unwrap() <= 2.0 + 1e-7 && inner.sigma.unwrap() >= 2.0 - 1e-7);
+//! // The inner forces are feasible, so σ(f) is a certified upper bound.
+//! assert_eq!(inner.upper_bound, inner.sigma);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 use std::f64::consts::PI;
 use std::time::Instant;
