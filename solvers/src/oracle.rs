@@ -71,9 +71,44 @@ pub struct ScaledContact {
     pub mu: f64,
     /// Scaled torsional friction `μ_s/L`.
     pub mu_spin: f64,
+    /// The columns of `map` as plain arrays: the oracle's inner loops over them vectorize.
+    columns: [[f64; 6]; 4],
 }
 
 impl ScaledContact {
+    /// A scaled contact from its map and coefficients.
+    pub fn new(map: ContactMap, mu: f64, mu_spin: f64) -> ScaledContact {
+        let columns = std::array::from_fn(|k| std::array::from_fn(|r| map[(r, k)]));
+        ScaledContact {
+            map,
+            mu,
+            mu_spin,
+            columns,
+        }
+    }
+
+    /// `c = G_iᵀu`.
+    #[inline]
+    fn dual(&self, u: &[f64; 6]) -> Vector4<f64> {
+        let mut c = [0.0; 4];
+        for (ck, col) in c.iter_mut().zip(&self.columns) {
+            *ck = col.iter().zip(u).map(|(a, b)| a * b).sum();
+        }
+        Vector4::from(c)
+    }
+
+    /// `w += G_i f`.
+    #[inline]
+    fn add_wrench(&self, f: &[f64; 4], w: &mut [f64; 6]) {
+        for (fk, col) in f.iter().zip(&self.columns) {
+            if *fk != 0.0 {
+                for (wr, g) in w.iter_mut().zip(col) {
+                    *wr += fk * g;
+                }
+            }
+        }
+    }
+
     /// `h_{K_i}` and its maximizer for `c = G_iᵀu`, for the per-contact magnitude (3a) when
     /// `normal` is true, else (3b).
     #[inline]
@@ -165,11 +200,11 @@ impl WrenchSet {
             .iter()
             .map(|c| {
                 let p = (c.position() - frame.centroid) / frame.length;
-                ScaledContact {
-                    map: contact_map(&p, &c.normal(), &c.tangent()),
-                    mu: c.mu(),
-                    mu_spin: c.mu_spin() / frame.length,
-                }
+                ScaledContact::new(
+                    contact_map(&p, &c.normal(), &c.tangent()),
+                    c.mu(),
+                    c.mu_spin() / frame.length,
+                )
             })
             .collect();
         WrenchSet {
@@ -248,11 +283,6 @@ impl WrenchSet {
             .collect()
     }
 
-    #[inline]
-    fn contact_support(&self, i: usize, u: &Wrench) -> (f64, [f64; 4]) {
-        let c = &self.contacts[i];
-        c.support(&(c.map.tr_mul(u)), self.magnitude.is_normal())
-    }
 }
 
 impl SupportOracle for WrenchSet {
@@ -261,7 +291,9 @@ impl SupportOracle for WrenchSet {
     }
 
     fn support_value(&self, u: &Wrench) -> f64 {
-        let each = (0..self.contacts.len()).map(|i| self.contact_support(i, u).0);
+        let u: [f64; 6] = (*u).into();
+        let normal = self.magnitude.is_normal();
+        let each = self.contacts.iter().map(|c| c.support(&c.dual(&u), normal).0);
         if self.magnitude.is_sum() {
             each.fold(0.0, f64::max)
         } else {
@@ -271,33 +303,34 @@ impl SupportOracle for WrenchSet {
 
     fn support(&self, u: &Wrench, out: &mut SupportPoint) {
         debug_assert_eq!(out.forces.len(), self.contacts.len());
-        out.wrench = Wrench::zeros();
+        let u: [f64; 6] = (*u).into();
+        let normal = self.magnitude.is_normal();
+        let mut wrench = [0.0; 6];
         if self.magnitude.is_sum() {
             // conv(∪ G_i K_i): the support point is the best single contact's.
             let mut best = (0.0, usize::MAX, [0.0; 4]);
-            for i in 0..self.contacts.len() {
-                let (h, f) = self.contact_support(i, u);
+            for (i, c) in self.contacts.iter().enumerate() {
+                let (h, f) = c.support(&c.dual(&u), normal);
                 if h > best.0 {
                     best = (h, i, f);
                 }
-                out.forces[i] = [0.0; 4];
             }
+            out.forces.iter_mut().for_each(|f| *f = [0.0; 4]);
             out.value = best.0;
             if best.1 != usize::MAX {
                 out.forces[best.1] = best.2;
-                out.wrench = self.contacts[best.1].map * Vector4::from(best.2);
+                self.contacts[best.1].add_wrench(&best.2, &mut wrench);
             }
         } else {
             // Minkowski sum: every contact contributes its own maximizer.
             out.value = 0.0;
-            for i in 0..self.contacts.len() {
-                let (h, f) = self.contact_support(i, u);
+            for (c, slot) in self.contacts.iter().zip(out.forces.iter_mut()) {
+                let (h, f) = c.support(&c.dual(&u), normal);
                 out.value += h;
-                out.forces[i] = f;
-                if h > 0.0 {
-                    out.wrench += self.contacts[i].map * Vector4::from(f);
-                }
+                *slot = f;
+                c.add_wrench(&f, &mut wrench);
             }
         }
+        out.wrench = Wrench::from(wrench);
     }
 }

@@ -238,6 +238,8 @@ struct Simplex {
     cost: Vector6<f64>,
     binv: Matrix6<f64>,
     lambda: Vector6<f64>,
+    /// The dual `u = B⁻ᵀc`: the basis facet's normal when every cost is 1.
+    u: Vector6<f64>,
     updates: usize,
     support: SupportPoint,
     iterations: usize,
@@ -416,6 +418,7 @@ impl Simplex {
             cost: Vector6::zeros(),
             binv: Matrix6::identity(),
             lambda: Vector6::zeros(),
+            u: Vector6::zeros(),
             updates: 0,
             support: SupportPoint::new(m),
             iterations: 0,
@@ -511,40 +514,56 @@ impl Simplex {
         }
     }
 
-    /// Replaces column `r` by the current support point, updating `B⁻¹` by an eta matrix.
-    fn pivot(&mut self, r: usize, alpha: &Vector6<f64>) {
+    /// Replaces column `r` by the current support point. `B⁻¹` gets an eta (rank-one) update, the
+    /// weights `λ = B⁻¹d` and the dual `u = B⁻ᵀc` are updated in O(6), and everything is
+    /// recomputed from a fresh factorization every `refactor_every` pivots. False when that
+    /// factorization fails.
+    fn pivot(&mut self, r: usize, alpha: &Vector6<f64>, d: &Wrench, refactor_every: usize) -> bool {
         let m = self.m;
-        self.cols.set_column(r, &self.support.wrench);
+        let s = self.support.wrench;
+        self.cols.set_column(r, &s);
         self.forces[r * m..(r + 1) * m].copy_from_slice(&self.support.forces);
         self.artificial[r] = false;
         self.cost[r] = 1.0;
-        let pivot_row = self.binv.row(r) / alpha[r];
+        // u' = u + ((1 − uᵀs)/α_r) ρ_r keeps u'ᵀb_j = c_j and makes u'ᵀs = 1 (ρ_r: row r of B⁻¹).
+        let kappa = (1.0 - self.u.dot(&s)) / alpha[r];
+        let inv_pivot = 1.0 / alpha[r];
+        for k in 0..6 {
+            let p = self.binv[(r, k)] * inv_pivot;
+            self.u[k] += kappa * self.binv[(r, k)];
+            for i in 0..6 {
+                if i != r {
+                    self.binv[(i, k)] -= alpha[i] * p;
+                }
+            }
+            self.binv[(r, k)] = p;
+        }
+        let theta = self.lambda[r] * inv_pivot;
         for i in 0..6 {
-            if i == r {
-                self.binv.set_row(i, &pivot_row);
-            } else if alpha[i] != 0.0 {
-                let row = self.binv.row(i) - pivot_row * alpha[i];
-                self.binv.set_row(i, &row);
+            if i != r {
+                self.lambda[i] -= theta * alpha[i];
             }
         }
+        self.lambda[r] = theta;
         self.updates += 1;
         self.iterations += 1;
+        if self.updates >= refactor_every {
+            return self.refresh(d);
+        }
+        self.lambda.iter().all(|x| x.is_finite())
     }
 
-    /// λ = B⁻¹d, refactorizing first when due or when the residual has grown.
-    fn update_weights(&mut self, d: &Wrench, refactor_every: usize) -> bool {
-        if self.updates >= refactor_every && !self.refactor() {
+    /// Refactorizes `B` and recomputes `λ = B⁻¹d` and `u = B⁻ᵀc` from it; false when `B` is
+    /// numerically singular (the equilibrium residual `‖Bλ − d‖` is checked).
+    fn refresh(&mut self, d: &Wrench) -> bool {
+        if !self.refactor() {
             return false;
         }
         self.lambda = self.binv * d;
+        self.u = self.binv.tr_mul(&self.cost);
         let residual = (self.cols * self.lambda - d).norm();
-        if residual > RESIDUAL_REFACTOR * d.norm() && self.updates > 0 {
-            if !self.refactor() {
-                return false;
-            }
-            self.lambda = self.binv * d;
-        }
-        self.lambda.iter().all(|x| x.is_finite())
+        residual <= RESIDUAL_REFACTOR * d.norm().max(self.cols.amax() * self.lambda.amax())
+            && self.lambda.iter().all(|x| x.is_finite())
     }
 
     /// Harris' two-pass ratio test for entering column `alpha = B⁻¹s`: the leaving row.
@@ -616,7 +635,7 @@ impl Simplex {
         if !warm_ok {
             self.load_artificial(d, settings.big_m);
         }
-        if !self.update_weights(d, settings.refactor_every) {
+        if !self.refresh(d) {
             return Outcome::Numerical;
         }
         if warm_ok && self.lambda.min() < -FEASIBILITY * self.lambda.abs().sum() {
@@ -626,7 +645,7 @@ impl Simplex {
                 Some(Outcome::Numerical | Outcome::ColdRestart) => {
                     // The warm basis was unusable: start again from the artificial basis.
                     self.load_artificial(d, settings.big_m);
-                    if !self.update_weights(d, settings.refactor_every) {
+                    if !self.refresh(d) {
                         return Outcome::Numerical;
                     }
                 }
@@ -634,7 +653,14 @@ impl Simplex {
                 None => {}
             }
         }
-        self.primal_phase(set, settings, d, &mut trace)
+        let outcome = self.primal_phase(set, settings, d, &mut trace);
+        // The forces are assembled from weights of a fresh factorization, not of the updates.
+        match outcome {
+            Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled if !self.refresh(d) => {
+                Outcome::Numerical
+            }
+            other => other,
+        }
     }
 
     /// Dual simplex pivots until `d` is in the basis cone (`None`), or an early outcome.
@@ -675,7 +701,7 @@ impl Simplex {
                 }
             }
             anchor += (d - anchor) * step;
-            let u = self.binv.transpose() * self.cost;
+            let u = self.u;
             let rho: Wrench = self.binv.row(r).transpose();
             let level = self.price(set, &u, d);
             if let Some(cert) = self.infeasible {
@@ -695,8 +721,7 @@ impl Simplex {
             if !(alpha[r] < -PIVOT * alpha.amax()) {
                 return Some(Outcome::Numerical);
             }
-            self.pivot(r, &alpha);
-            if !self.update_weights(d, settings.refactor_every) {
+            if !self.pivot(r, &alpha, d, settings.refactor_every) {
                 return Some(Outcome::Numerical);
             }
         }
@@ -784,7 +809,7 @@ impl Simplex {
         loop {
             let scale = self.lambda.abs().sum();
             let artificial = self.has_artificial_weight(scale);
-            let u = self.binv.transpose() * self.cost;
+            let u = self.u;
             // Price at the smoothed dual point (Wentges) first: its support point is taken if it
             // improves on the current basis; otherwise ("mis-pricing") price at u itself.
             let smooth = settings.dual_smoothing;
@@ -827,7 +852,7 @@ impl Simplex {
                 // Artificial weight left at a Big-M optimum: infeasible, or M too small.
                 let phase_one: Vector6<f64> =
                     Vector6::from_fn(|j, _| if self.artificial[j] { 1.0 } else { 0.0 });
-                let ui = self.binv.transpose() * phase_one;
+                let ui = self.binv.tr_mul(&phase_one);
                 let hi = self.price(set, &ui, d);
                 let uid = ui.dot(d);
                 if self.infeasible.is_some() || (uid > 0.0 && hi <= 1e-12 * uid) {
@@ -841,14 +866,14 @@ impl Simplex {
                         self.cost[j] *= 100.0;
                     }
                 }
+                self.u = self.binv.tr_mul(&self.cost);
                 continue;
             }
             let alpha = self.binv * self.support.wrench;
             let Some(r) = self.ratio_test(&alpha) else {
                 return Outcome::Numerical;
             };
-            self.pivot(r, &alpha);
-            if !self.update_weights(d, settings.refactor_every) {
+            if !self.pivot(r, &alpha, d, settings.refactor_every) {
                 return Outcome::Numerical;
             }
         }
