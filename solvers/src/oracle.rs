@@ -282,7 +282,6 @@ impl WrenchSet {
             })
             .collect()
     }
-
 }
 
 impl SupportOracle for WrenchSet {
@@ -293,7 +292,10 @@ impl SupportOracle for WrenchSet {
     fn support_value(&self, u: &Wrench) -> f64 {
         let u: [f64; 6] = (*u).into();
         let normal = self.magnitude.is_normal();
-        let each = self.contacts.iter().map(|c| c.support(&c.dual(&u), normal).0);
+        let each = self
+            .contacts
+            .iter()
+            .map(|c| c.support(&c.dual(&u), normal).0);
         if self.magnitude.is_sum() {
             each.fold(0.0, f64::max)
         } else {

@@ -401,7 +401,8 @@ impl PreparedGrasp for RayShootingPrepared {
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
 const FEASIBILITY: f64 = 1e-12;
 const PIVOT: f64 = 1e-11;
-const RESIDUAL_REFACTOR: f64 = 1e-11;
+/// Relative equilibrium residual of a fresh factorization beyond which `B` counts as singular.
+const SINGULAR_RESIDUAL: f64 = 1e-8;
 /// Pivots without any change of either bound after which a solve is declared stalled.
 const STALL_PIVOTS: usize = 40;
 /// Dual simplex pivots a warm start may take before it falls back to a cold start: a basis far
@@ -561,8 +562,9 @@ impl Simplex {
         }
         self.lambda = self.binv * d;
         self.u = self.binv.tr_mul(&self.cost);
+        // A residual far above rounding means B is numerically singular.
         let residual = (self.cols * self.lambda - d).norm();
-        residual <= RESIDUAL_REFACTOR * d.norm().max(self.cols.amax() * self.lambda.amax())
+        residual <= SINGULAR_RESIDUAL * d.norm().max(self.cols.amax() * self.lambda.amax())
             && self.lambda.iter().all(|x| x.is_finite())
     }
 
@@ -656,7 +658,9 @@ impl Simplex {
         let outcome = self.primal_phase(set, settings, d, &mut trace);
         // The forces are assembled from weights of a fresh factorization, not of the updates.
         match outcome {
-            Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled if !self.refresh(d) => {
+            Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled
+                if self.updates > 0 && !self.refresh(d) =>
+            {
                 Outcome::Numerical
             }
             other => other,
@@ -825,13 +829,26 @@ impl Simplex {
             if let Some(cert) = self.infeasible {
                 return Outcome::Infeasible(cert);
             }
-            let upper = (!artificial).then(|| self.real_weight());
-            self.record(trace, upper);
+            let mut upper = (!artificial).then(|| self.real_weight());
             if let Some(up) = upper
                 && up <= self.lower * (1.0 + settings.tolerance)
             {
-                return Outcome::Converged;
+                // Confirm on the weights of a fresh factorization before stopping: the O(6)
+                // updates drift by rounding, and the certificate must hold for the forces returned.
+                if self.updates == 0 {
+                    self.record(trace, upper);
+                    return Outcome::Converged;
+                }
+                if !self.refresh(d) {
+                    return Outcome::Numerical;
+                }
+                upper = Some(self.real_weight());
+                if upper.is_some_and(|up| up <= self.lower * (1.0 + settings.tolerance)) {
+                    self.record(trace, upper);
+                    return Outcome::Converged;
+                }
             }
+            self.record(trace, upper);
             if self.iterations >= settings.max_iterations {
                 return Outcome::IterationLimit;
             }

@@ -40,11 +40,12 @@ fn check_against_reference(
         up / lo - 1.0
     );
     // Both sides certified: ray shooting's upper bound is above the SOCP's dual bound, and its
-    // lower bound below the SOCP's σ (which is optimal to the reference tolerance).
+    // lower bound below the SOCP's σ (which is optimal to the reference tolerance). The slack is
+    // rounding: both certificates are evaluated in floating point through 6×6 solves.
     let ref_lo = reference.lower_bound.unwrap();
     let ref_sigma = reference.sigma.unwrap();
     assert!(
-        up >= ref_lo * (1.0 - 1e-12),
+        up >= ref_lo * (1.0 - 1e-10),
         "{label}: upper {up} < reference lower {ref_lo}"
     );
     assert!(
