@@ -401,6 +401,11 @@ impl PreparedGrasp for RayShootingPrepared {
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
 const FEASIBILITY: f64 = 1e-12;
 const PIVOT: f64 = 1e-11;
+/// Relative equilibrium residual of updated weights that triggers a refactorization.
+const RESIDUAL_REFACTOR: f64 = 1e-12;
+/// 1-norm condition number beyond which `B` counts as singular: three digits are left, enough for
+/// the weights but not for a certificate. Converged bases at a 1e-9 gap sit near 1e6.
+const SINGULAR_CONDITION: f64 = 1e13;
 /// Relative equilibrium residual of a fresh factorization beyond which `B` counts as singular.
 const SINGULAR_RESIDUAL: f64 = 1e-8;
 /// Pivots without any change of either bound after which a solve is declared stalled.
@@ -507,7 +512,7 @@ impl Simplex {
     fn refactor(&mut self) -> bool {
         self.updates = 0;
         match self.cols.lu().try_inverse() {
-            Some(inv) if inv.iter().all(|x| x.is_finite()) => {
+            Some(inv) if condition_1(&self.cols, &inv) < SINGULAR_CONDITION => {
                 self.binv = inv;
                 true
             }
@@ -515,10 +520,10 @@ impl Simplex {
         }
     }
 
-    /// Replaces column `r` by the current support point. `B⁻¹` gets an eta (rank-one) update, the
-    /// weights `λ = B⁻¹d` and the dual `u = B⁻ᵀc` are updated in O(6), and everything is
-    /// recomputed from a fresh factorization every `refactor_every` pivots. False when that
-    /// factorization fails.
+    /// Replaces column `r` by the current support point. `B⁻¹` gets an eta (rank-one) update and
+    /// the dual `u = B⁻ᵀc` an O(6) one; the weights `λ = B⁻¹d` are recomputed and their residual
+    /// checked; everything is refactorized every `refactor_every` pivots or when the residual
+    /// grows. False when that factorization fails.
     fn pivot(&mut self, r: usize, alpha: &Vector6<f64>, d: &Wrench, refactor_every: usize) -> bool {
         let m = self.m;
         let s = self.support.wrench;
@@ -527,31 +532,26 @@ impl Simplex {
         self.artificial[r] = false;
         self.cost[r] = 1.0;
         // u' = u + ((1 − uᵀs)/α_r) ρ_r keeps u'ᵀb_j = c_j and makes u'ᵀs = 1 (ρ_r: row r of B⁻¹).
-        let kappa = (1.0 - self.u.dot(&s)) / alpha[r];
-        let inv_pivot = 1.0 / alpha[r];
-        for k in 0..6 {
-            let p = self.binv[(r, k)] * inv_pivot;
-            self.u[k] += kappa * self.binv[(r, k)];
-            for i in 0..6 {
-                if i != r {
-                    self.binv[(i, k)] -= alpha[i] * p;
-                }
-            }
-            self.binv[(r, k)] = p;
-        }
-        let theta = self.lambda[r] * inv_pivot;
-        for i in 0..6 {
-            if i != r {
-                self.lambda[i] -= theta * alpha[i];
-            }
-        }
-        self.lambda[r] = theta;
+        let rho: Vector6<f64> = self.binv.row(r).transpose();
+        self.u += rho * ((1.0 - self.u.dot(&s)) / alpha[r]);
+        // Eta update as one branch-free rank-one update: B'⁻¹ = B⁻¹ − (α − e_r) ρ_rᵀ/α_r, which
+        // divides row r by α_r and eliminates α from the others; likewise for λ.
+        let mut shift = *alpha;
+        shift[r] -= 1.0;
+        self.binv.ger(-1.0 / alpha[r], &shift, &rho, 1.0);
         self.updates += 1;
         self.iterations += 1;
         if self.updates >= refactor_every {
             return self.refresh(d);
         }
-        self.lambda.iter().all(|x| x.is_finite())
+        // Weights from the updated inverse, and the equilibrium residual they leave: updates in
+        // an ill-conditioned basis drift, and a drifted basis is refactorized at once.
+        self.lambda = self.binv * d;
+        let residual = (self.cols * self.lambda - d).norm();
+        if !(residual <= RESIDUAL_REFACTOR * d.norm()) {
+            return self.refresh(d);
+        }
+        true
     }
 
     /// Refactorizes `B` and recomputes `λ = B⁻¹d` and `u = B⁻ᵀc` from it; false when `B` is
@@ -680,12 +680,13 @@ impl Simplex {
         // is the first weight to reach zero along the way, so each pivot crosses one facet of the
         // path — the parametric right-hand-side rule of the dual simplex.
         let mut anchor = anchor;
+        let first = self.iterations;
         loop {
             let scale = self.lambda.abs().sum();
             if self.lambda.min() >= -FEASIBILITY * scale {
                 return None;
             }
-            if self.iterations >= DUAL_PIVOTS {
+            if self.iterations - first >= DUAL_PIVOTS {
                 return Some(Outcome::ColdRestart);
             }
             if self.iterations >= settings.max_iterations {
@@ -843,7 +844,9 @@ impl Simplex {
                     return Outcome::Numerical;
                 }
                 upper = Some(self.real_weight());
-                if upper.is_some_and(|up| up <= self.lower * (1.0 + settings.tolerance)) {
+                if self.holds_real_solution()
+                    && upper.is_some_and(|up| up <= self.lower * (1.0 + settings.tolerance))
+                {
                     self.record(trace, upper);
                     return Outcome::Converged;
                 }
@@ -902,4 +905,17 @@ impl Simplex {
             .map(|j| self.lambda[j].max(0.0))
             .sum()
     }
+}
+
+/// `‖B‖₁ ‖B⁻¹‖₁` (NaN-safe: non-finite entries give infinity).
+fn condition_1(b: &Matrix6<f64>, inv: &Matrix6<f64>) -> f64 {
+    let norm_1 = |m: &Matrix6<f64>| {
+        (0..6)
+            .map(|k| m.column(k).iter().map(|x| x.abs()).sum::<f64>())
+            .fold(
+                0.0,
+                |a: f64, c| if c.is_nan() { f64::INFINITY } else { a.max(c) },
+            )
+    };
+    norm_1(b) * norm_1(inv)
 }
