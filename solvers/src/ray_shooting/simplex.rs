@@ -1,225 +1,18 @@
-//! Iterative ray shooting: where the ray along the required wrench leaves the grasp wrench set,
-//! by the revised simplex method with column generation, the support oracle doing the pricing.
+//! The revised-simplex engine of ray shooting: the basis, its inverse, weights and dual, pricing
+//! by the oracle, primal pivots (Big-M for artificial columns), dual pivots for warm starts.
 //!
-//! σ* is the gauge of `W` at `d` (method.md §2): the master problem is the LP
-//!
-//! ```text
-//!     σ* = min Σ_j λ_j   s.t.  Σ_j λ_j s_j = d,  λ ≥ 0,  s_j ∈ W
-//! ```
-//!
-//! over the (infinitely many) points of `W`. A basis holds six points `B = [b_1 … b_6]` whose cone
-//! contains `d`; its weights `λ = B⁻¹d ≥ 0` give feasible, balanced forces `Σ λ_j f^(j)` and the
-//! upper bound `σ_up = Σ λ_j`; its facet normal `u = B⁻ᵀ1` (the hyperplane `uᵀw = 1` through the six
-//! points) goes to the oracle, and `h = h_W(u)` certifies the lower bound `σ_lo = uᵀd / h` — so the
-//! relative gap `σ_up/σ_lo − 1` is exactly `h − 1`. While `h > 1 + ε` the support point `s_W(u)` lies
-//! beyond the facet and enters the basis in place of the column the ratio test picks (the one whose
-//! removal keeps `d` in the cone). Geometrically: the ray crosses the facet `conv(B)`; the support
-//! point beyond it replaces the vertex whose removal keeps the ray crossing.
-//!
-//! **Cold start** (no preparation): six artificial columns `sign(d_k) e_k` with a large cost `M`
-//! (Big-M); they leave as support points come in. If pricing finds nothing while an artificial column
-//! still carries weight, either `M` was too small (it grows ×100) or `d` is infeasible: the phase-one
-//! direction `u_I = B⁻ᵀ c_I` (cost 1 on artificials, 0 elsewhere) then has `h_W(u_I) ≈ 0 < u_Iᵀd`,
-//! which is returned as the certificate.
-//!
-//! **Warm start** from a given basis (a previous answer's, or a hierarchy facet): if `d` is still in
-//! its cone the primal loop starts at once. Otherwise the basis is dual feasible (`h_W(u) ≈ 1`) but
-//! primal infeasible (`λ_r < 0`), and *dual simplex* pivots restore it: the dual moves along
-//! `u(t) = u − tρ_r` (`ρ_r = B⁻ᵀe_r`, which raises the dual objective `dᵀu` since `ρ_rᵀd = λ_r < 0`)
-//! until a point of `W` becomes tight, `h_W(u(t*)) = h_W(u)`; that support point replaces column r.
-//! `t*` is found by a safeguarded Newton iteration on the convex function `t ↦ h_W(u(t))`, whose
-//! derivative is `−ρ_rᵀ s(t)`. Along a slowly varying wrench this takes zero or one pivot per query.
-//!
-//! Numerics: `B⁻¹` is updated by rank-one (eta) updates and refactorized from `B` every
-//! `refactor_every` pivots, when the equilibrium residual `‖Bλ − d‖` grows, and before the forces are
-//! assembled. The ratio test is Harris' two-pass test, which among near-ties leaves the column
-//! with the largest pivot element; degenerate pivots (λ_r = 0, frequent for `normal-sum`, whose
-//! `W` is the hull of 4-dimensional pieces) change `u` and so cannot repeat a basis without the
-//! lower bound stalling, which the iteration limit bounds.
-//!
-//! Pricing is stabilized by dual smoothing (Wentges 1997): the oracle is first called at a point
-//! between the current basis normal `u` and the dual point of the best lower bound so far; its
-//! support point enters if it improves on the basis (`uᵀs > 1`), else `u` itself is priced. On
-//! random 4-contact grasps this cuts the pivots to a 1e-6 gap by about 30% for `normal-max`
-//! (77 → 54) and slightly for `normal-sum` (42 → 39).
-//!
-//! Every oracle call also yields a certified lower bound; the best one is kept. Every answer is
-//! feasible and balances `d` up to rounding (the forces are non-negative combinations of support
-//! points' forces), and is certified within the reported gap.
+//! See the parent module for the method; this file holds the state and the pivoting rules.
 
 use std::time::Instant;
 
 use nalgebra::{Matrix6, Vector6};
-use serde::{Deserialize, Serialize};
 
-use crate::model::{Grasp, Magnitude, Wrench};
+use super::{Basis, RayShootingSettings, TraceRow};
+use crate::model::Wrench;
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
-use crate::solver::{ForceDistributor, PreparedGrasp};
-
-/// Settings of the ray-shooting solver.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RayShootingSettings {
-    /// Certified relative gap `σ_up/σ_lo − 1` at which to stop.
-    pub tolerance: f64,
-    /// Pivot limit (primal and dual pivots together).
-    pub max_iterations: usize,
-    /// Refactorize `B⁻¹` from `B` after this many rank-one updates.
-    pub refactor_every: usize,
-    /// Initial cost of an artificial column in the cold start (per unit of scaled wrench).
-    pub big_m: f64,
-    /// `PreparedGrasp::solve` warm-starts from the previous answer's basis.
-    pub warm_start: bool,
-    /// Record a per-iteration trace (bounds, gap, time), readable with
-    /// [`RayShootingPrepared::trace`].
-    pub trace: bool,
-    /// Dual smoothing weight α ∈ [0, 1): price at `α π_best + (1 − α) u`, where `π_best` is the
-    /// dual point of the best lower bound so far (Wentges, "Weighted Dantzig–Wolfe
-    /// decomposition", 1997). 0 prices at the basis normal `u` alone.
-    pub dual_smoothing: f64,
-}
-
-impl Default for RayShootingSettings {
-    fn default() -> Self {
-        RayShootingSettings {
-            tolerance: 1e-6,
-            max_iterations: 1000,
-            refactor_every: 24,
-            big_m: 1e4,
-            warm_start: false,
-            trace: false,
-            dual_smoothing: 0.4,
-        }
-    }
-}
-
-impl RayShootingSettings {
-    /// Checks the ranges.
-    pub fn validate(&self) -> Result<(), SolverError> {
-        let bad = |m: String| Err(SolverError::InvalidSettings(m));
-        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
-            return bad(format!(
-                "ray-shooting tolerance must be positive, got {}",
-                self.tolerance
-            ));
-        }
-        if self.max_iterations == 0 {
-            return bad("ray-shooting max_iterations must be positive".into());
-        }
-        if self.refactor_every == 0 {
-            return bad("ray-shooting refactor_every must be positive".into());
-        }
-        if !(0.0..1.0).contains(&self.dual_smoothing) {
-            return bad(format!(
-                "ray-shooting dual_smoothing must be in [0, 1), got {}",
-                self.dual_smoothing
-            ));
-        }
-        if !(self.big_m > 1.0 && self.big_m.is_finite()) {
-            return bad(format!(
-                "ray-shooting big_m must be > 1, got {}",
-                self.big_m
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// The iterative ray-shooting solver.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct RayShooting {
-    /// Its settings.
-    pub settings: RayShootingSettings,
-}
-
-impl RayShooting {
-    /// A ray-shooting solver with the given settings.
-    pub fn new(settings: RayShootingSettings) -> RayShooting {
-        RayShooting { settings }
-    }
-}
-
-impl ForceDistributor for RayShooting {
-    type Prepared = RayShootingPrepared;
-
-    fn name(&self) -> &'static str {
-        "ray-shooting"
-    }
-
-    /// No geometric preparation: only the oracle and the workspace are set up.
-    fn prepare(
-        &self,
-        grasp: &Grasp,
-        magnitude: Magnitude,
-    ) -> Result<RayShootingPrepared, SolverError> {
-        self.settings.validate()?;
-        let set = WrenchSet::new(grasp, magnitude);
-        Ok(RayShootingPrepared::new(set, self.settings))
-    }
-}
-
-/// Six points of `W` (scaled coordinates) with the forces that produce them: a simplex basis, the
-/// state a warm start resumes from.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Basis {
-    /// The points as columns.
-    pub wrenches: Matrix6<f64>,
-    /// Column j's per-contact forces are `forces[j*m .. (j+1)*m]` (scaled spin).
-    pub forces: Vec<[f64; 4]>,
-}
-
-impl Basis {
-    /// A basis from six support points (all of one grasp).
-    pub fn from_points(points: &[SupportPoint; 6]) -> Basis {
-        let mut wrenches = Matrix6::zeros();
-        let mut forces = Vec::with_capacity(6 * points[0].forces.len());
-        for (j, p) in points.iter().enumerate() {
-            wrenches.set_column(j, &p.wrench);
-            forces.extend_from_slice(&p.forces);
-        }
-        Basis { wrenches, forces }
-    }
-}
-
-/// One row of the per-iteration trace.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct TraceRow {
-    /// Pivots so far.
-    pub iteration: usize,
-    /// Oracle calls so far.
-    pub oracle_calls: usize,
-    /// Best certified lower bound so far.
-    pub lower_bound: f64,
-    /// Current certified upper bound (`None` while artificial columns carry weight or the basis
-    /// does not hold `d`).
-    pub upper_bound: Option<f64>,
-    /// `upper/lower − 1` where both exist.
-    pub gap: Option<f64>,
-    /// Time since the start of the solve, µs.
-    pub time_us: f64,
-}
-
-/// A grasp prepared for ray shooting: the oracle, a reusable workspace and the last basis.
-pub struct RayShootingPrepared {
-    set: WrenchSet,
-    settings: RayShootingSettings,
-    simplex: Simplex,
-    last: Option<Basis>,
-    /// The scaled wrench `last` was computed for: a point its cone holds.
-    last_wrench: Option<Wrench>,
-    trace: Vec<TraceRow>,
-}
-
-/// Where a solve starts.
-enum Start<'a> {
-    Cold,
-    Given(&'a Basis),
-    Last,
-}
 
 /// How the engine ended.
-enum Outcome {
+pub(super) enum Outcome {
     Converged,
     IterationLimit,
     Stalled,
@@ -230,10 +23,10 @@ enum Outcome {
 }
 
 /// The simplex state: basis columns, their forces, `B⁻¹`, weights and costs.
-struct Simplex {
+pub(super) struct Simplex {
     m: usize,
-    cols: Matrix6<f64>,
-    forces: Vec<[f64; 4]>,
+    pub(super) cols: Matrix6<f64>,
+    pub(super) forces: Vec<[f64; 4]>,
     artificial: [bool; 6],
     cost: Vector6<f64>,
     binv: Matrix6<f64>,
@@ -242,160 +35,12 @@ struct Simplex {
     u: Vector6<f64>,
     updates: usize,
     support: SupportPoint,
-    iterations: usize,
-    oracle_calls: usize,
-    lower: f64,
+    pub(super) iterations: usize,
+    pub(super) oracle_calls: usize,
+    pub(super) lower: f64,
     /// The dual point `u/h_W(u)` that certified `lower`.
     best_dual: Wrench,
     infeasible: Option<Wrench>,
-}
-
-impl RayShootingPrepared {
-    fn new(set: WrenchSet, settings: RayShootingSettings) -> RayShootingPrepared {
-        let m = set.contact_count();
-        RayShootingPrepared {
-            simplex: Simplex::new(m),
-            set,
-            settings,
-            last: None,
-            last_wrench: None,
-            trace: Vec::new(),
-        }
-    }
-
-    /// The trace of the last solve (empty unless `settings.trace`).
-    pub fn trace(&self) -> &[TraceRow] {
-        &self.trace
-    }
-
-    /// The basis the last successful solve ended on.
-    pub fn last_basis(&self) -> Option<&Basis> {
-        self.last.as_ref()
-    }
-
-    /// The settings in use.
-    pub fn settings(&self) -> &RayShootingSettings {
-        &self.settings
-    }
-
-    /// Changes the settings (for example the tolerance between queries).
-    pub fn set_settings(&mut self, settings: RayShootingSettings) -> Result<(), SolverError> {
-        settings.validate()?;
-        self.settings = settings;
-        Ok(())
-    }
-
-    /// Solves from the artificial basis, using nothing from earlier queries.
-    pub fn solve_cold(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
-        self.run(wrench, Start::Cold)
-    }
-
-    /// Solves starting from `basis` (six points of this grasp's `W`, e.g. a previous answer's
-    /// basis or a hierarchy facet). Falls back to a cold start if the basis is singular.
-    pub fn solve_warm(&mut self, wrench: &Wrench, basis: &Basis) -> Result<Solution, SolverError> {
-        if basis.forces.len() != 6 * self.set.contact_count() {
-            return Err(SolverError::InvalidWarmStart(format!(
-                "basis carries forces for {} contacts, the grasp has {}",
-                basis.forces.len() / 6,
-                self.set.contact_count()
-            )));
-        }
-        if basis.wrenches.iter().any(|x| !x.is_finite()) {
-            return Err(SolverError::InvalidWarmStart(
-                "basis has non-finite entries".into(),
-            ));
-        }
-        self.run(wrench, Start::Given(basis))
-    }
-
-    /// Warm-starts from the last answer's basis when there is one, else starts cold.
-    pub fn solve_from_last(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
-        self.run(wrench, Start::Last)
-    }
-
-    fn run(&mut self, wrench: &Wrench, start_from: Start) -> Result<Solution, SolverError> {
-        check_wrench(wrench)?;
-        let start = Instant::now();
-        let d = self.set.scale_wrench(wrench);
-        let m = self.set.contact_count();
-        self.trace.clear();
-        if d.iter().all(|x| *x == 0.0) {
-            let mut out = Solution::with_status(Status::Solved);
-            out.sigma = Some(0.0);
-            out.lower_bound = Some(0.0);
-            out.upper_bound = Some(0.0);
-            out.contacts = self.set.to_contact_forces(&vec![[0.0; 4]; m]);
-            out.set_time(start.elapsed());
-            return Ok(out);
-        }
-        let trace = if self.settings.trace {
-            Some((&mut self.trace, start))
-        } else {
-            None
-        };
-        let (warm, anchor) = match start_from {
-            Start::Cold => (None, None),
-            Start::Given(b) => (Some(b), None),
-            Start::Last => (self.last.as_ref(), self.last_wrench),
-        };
-        let outcome = self
-            .simplex
-            .solve(&self.set, &self.settings, &d, warm, anchor, trace);
-        let s = &self.simplex;
-        let status = match outcome {
-            Outcome::Converged => Status::Solved,
-            Outcome::IterationLimit => Status::IterationLimit,
-            Outcome::Stalled => Status::Stalled,
-            Outcome::Infeasible(_) => Status::Infeasible,
-            Outcome::Numerical | Outcome::ColdRestart => Status::NumericalFailure,
-        };
-        let mut out = Solution::with_status(status);
-        out.iterations = s.iterations;
-        out.oracle_calls = s.oracle_calls;
-        if s.lower > 0.0 {
-            out.lower_bound = Some(s.lower);
-        }
-        if let Outcome::Infeasible(u) = outcome {
-            out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
-            out.lower_bound = None;
-        } else if s.holds_real_solution() {
-            let forces = s.assemble_forces();
-            let sigma = self.set.sigma(&forces);
-            out.sigma = Some(sigma);
-            out.upper_bound = Some(sigma);
-            out.contacts = self.set.to_contact_forces(&forces);
-            if matches!(
-                outcome,
-                Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled
-            ) {
-                // Reuse the stored basis' allocation: warm starts stay allocation-free.
-                match &mut self.last {
-                    Some(last) => {
-                        last.wrenches = s.cols;
-                        last.forces.copy_from_slice(&s.forces);
-                    }
-                    None => self.last = Some(s.basis()),
-                }
-                self.last_wrench = Some(d);
-            }
-        }
-        out.set_time(start.elapsed());
-        Ok(out)
-    }
-}
-
-impl PreparedGrasp for RayShootingPrepared {
-    fn wrench_set(&self) -> &WrenchSet {
-        &self.set
-    }
-
-    fn solve(&mut self, wrench: &Wrench) -> Result<Solution, SolverError> {
-        if self.settings.warm_start {
-            self.solve_from_last(wrench)
-        } else {
-            self.solve_cold(wrench)
-        }
-    }
 }
 
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
@@ -415,7 +60,7 @@ const STALL_PIVOTS: usize = 40;
 const DUAL_PIVOTS: usize = 16;
 
 impl Simplex {
-    fn new(m: usize) -> Simplex {
+    pub(super) fn new(m: usize) -> Simplex {
         Simplex {
             m,
             cols: Matrix6::zeros(),
@@ -435,7 +80,7 @@ impl Simplex {
         }
     }
 
-    fn basis(&self) -> Basis {
+    pub(super) fn basis(&self) -> Basis {
         Basis {
             wrenches: self.cols,
             forces: self.forces.clone(),
@@ -446,13 +91,13 @@ impl Simplex {
         (0..6).any(|j| self.artificial[j] && self.lambda[j] > FEASIBILITY * scale)
     }
 
-    fn holds_real_solution(&self) -> bool {
+    pub(super) fn holds_real_solution(&self) -> bool {
         let scale = self.lambda.abs().sum();
         !self.has_artificial_weight(scale) && self.lambda.min() >= -1e-9 * scale
     }
 
     /// `Σ_j λ_j⁺ f^(j)` over the real columns.
-    fn assemble_forces(&self) -> Vec<[f64; 4]> {
+    pub(super) fn assemble_forces(&self) -> Vec<[f64; 4]> {
         let m = self.m;
         let mut total = vec![[0.0; 4]; m];
         for j in 0..6 {
@@ -609,7 +254,7 @@ impl Simplex {
         }
     }
 
-    fn solve(
+    pub(super) fn solve(
         &mut self,
         set: &WrenchSet,
         settings: &RayShootingSettings,
