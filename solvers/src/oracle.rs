@@ -25,7 +25,7 @@
 //! positions `(p − c)/L`, spin components `g4 = f4/L`, `μ_s' = μ_s/L`. One call costs O(m) and
 //! does not allocate.
 
-use nalgebra::Vector4;
+use nalgebra::{Matrix4, Matrix6, Vector4};
 
 use crate::model::{ContactForce, ContactMap, Grasp, Magnitude, Wrench, contact_map};
 
@@ -60,6 +60,25 @@ impl SupportPoint {
             forces: vec![[0.0; 4]; contacts],
         }
     }
+}
+
+/// Local shape of one contact's support function (see [`ScaledContact::curvature`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Curvature {
+    /// `h_{K_i} = 0` around `c`: the contact carries no force.
+    Inactive,
+    /// `h_{K_i}` is twice differentiable at `c`: value, gradient (the maximizer `f`) and Hessian
+    /// in contact coordinates.
+    Smooth {
+        /// `h_{K_i}(c)`.
+        h: f64,
+        /// `∇h = f`, the maximizer.
+        f: [f64; 4],
+        /// `∇²h` with respect to `c`.
+        hess: Matrix4<f64>,
+    },
+    /// `c` is at (or within the tolerance of) a kink of `h_{K_i}`.
+    Kink,
 }
 
 /// One contact in scaled coordinates, with the constants its support function needs.
@@ -165,6 +184,107 @@ impl ScaledContact {
             f[3] = if mus > 0.0 { f[3] * mus / mu } else { 0.0 };
             (h, f)
         }
+    }
+
+    /// Second-order information of `h_{K_i}` at `c = G_iᵀu`, for Newton steps on the dual.
+    ///
+    /// `h` is smooth away from a few kinks: the boundary `h = 0` of the active region, the
+    /// normal direction `ρ = 0` (3a), and the boundaries between the inside-cone, rim and polar
+    /// regions (3b). Within `kink` (relative to `‖c‖`) of one of them this returns
+    /// [`Curvature::Kink`]; a Newton step there would not be meaningful.
+    ///
+    /// * (3a) `h = c1 + ρ`, `ρ = ‖D c'‖`, `D = diag(μ, μ, μ_s)`: `∇h = f`,
+    ///   `∇²h = [0 0; 0 D²/ρ − (D²c')(D²c')ᵀ/ρ³]`.
+    /// * (3b) inside the cone, `h = ‖Ec‖` with `E = diag(1, 1, 1, μ_s/μ)`:
+    ///   `∇²h = E (I − x xᵀ) E / h`, `x = Ec/h`; on the rim `h = (a + μ‖y‖)/sqrt(1+μ²)` with
+    ///   `y = E'c'`: `∇²h = μ/sqrt(1+μ²) · [0 0; 0 E'(I − ŷŷᵀ)E'/‖y‖]`; in the polar cone `h = 0`.
+    pub fn curvature(&self, c: &Vector4<f64>, normal: bool, kink: f64) -> Curvature {
+        let scale = c.norm();
+        let tol = kink * scale;
+        let (h, f) = self.support(c, normal);
+        let (mu, mus) = (self.mu, self.mu_spin);
+        let mut hess = Matrix4::zeros();
+        if normal {
+            let c1_rho = h;
+            let rho2 = mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3];
+            let rho = rho2.sqrt();
+            let value = c[0] + rho;
+            if value < -tol {
+                return Curvature::Inactive;
+            }
+            if value <= tol {
+                return Curvature::Kink;
+            }
+            if mu == 0.0 {
+                // Frictionless: h = c1 is linear.
+                return Curvature::Smooth { h: c1_rho, f, hess };
+            }
+            if rho <= tol {
+                return Curvature::Kink;
+            }
+            let d2 = [mu * mu, mu * mu, mus * mus];
+            let w = [d2[0] * c[1], d2[1] * c[2], d2[2] * c[3]];
+            for a in 0..3 {
+                for b in 0..3 {
+                    let diag = if a == b { d2[a] / rho } else { 0.0 };
+                    hess[(a + 1, b + 1)] = diag - w[a] * w[b] / (rho * rho2);
+                }
+            }
+            Curvature::Smooth { h, f, hess }
+        } else {
+            let a = c[0];
+            if mu == 0.0 {
+                return if a < -tol {
+                    Curvature::Inactive
+                } else if a <= tol {
+                    Curvature::Kink
+                } else {
+                    Curvature::Smooth { h, f, hess }
+                };
+            }
+            let e4 = mus / mu;
+            let y = [c[1], c[2], c[3] * e4];
+            let b = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
+            if a + mu * b < -tol {
+                return Curvature::Inactive;
+            }
+            if a + mu * b <= tol || (b - mu * a).abs() <= tol {
+                return Curvature::Kink;
+            }
+            let e = [1.0, 1.0, 1.0, e4];
+            if b < mu * a {
+                let x = [a / h, y[0] / h, y[1] / h, y[2] / h];
+                for i in 0..4 {
+                    for j in 0..4 {
+                        let id = if i == j { 1.0 } else { 0.0 };
+                        hess[(i, j)] = e[i] * (id - x[i] * x[j]) * e[j] / h;
+                    }
+                }
+            } else {
+                if b <= tol {
+                    return Curvature::Kink;
+                }
+                let k = mu / (1.0 + mu * mu).sqrt();
+                let yh = [y[0] / b, y[1] / b, y[2] / b];
+                for i in 0..3 {
+                    for j in 0..3 {
+                        let id = if i == j { 1.0 } else { 0.0 };
+                        hess[(i + 1, j + 1)] = k * e[i + 1] * (id - yh[i] * yh[j]) * e[j + 1] / b;
+                    }
+                }
+            }
+            Curvature::Smooth { h, f, hess }
+        }
+    }
+
+    /// `c = G_iᵀu` (public for second-order methods that work per contact).
+    pub fn dual_of(&self, u: &Wrench) -> Vector4<f64> {
+        self.dual(&(*u).into())
+    }
+
+    /// `G_i M G_iᵀ`: a curvature in contact coordinates mapped to wrench space.
+    pub fn wrench_hessian(&self, m: &Matrix4<f64>) -> Matrix6<f64> {
+        self.map * m * self.map.transpose()
     }
 
     /// The per-contact magnitude ‖f‖ of (3a) or (3b) for scaled components `f`.

@@ -220,3 +220,57 @@ fn degenerate_directions() {
         assert!(s.forces.iter().flatten().all(|x| x.is_finite()));
     }
 }
+
+/// Finite differences of the support function confirm the closed-form gradient (the maximizer)
+/// and Hessian of `ScaledContact::curvature`, in every smooth region.
+fn check_curvature(seed: u64, hard: f64, frictionless: f64, magnitude: Magnitude) {
+    use grasp_solvers::oracle::Curvature;
+    use nalgebra::Vector4;
+    let set = random_set(seed, 3, hard, frictionless, magnitude);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0xc0ffee);
+    let normal = magnitude.is_normal();
+    let mut smooth = 0;
+    for c in set.contacts() {
+        for _ in 0..20 {
+            let u = unit_wrench(&mut rng);
+            let x = c.dual_of(&u);
+            let Curvature::Smooth { h, f, hess } = c.curvature(&x, normal, 1e-6) else {
+                continue;
+            };
+            smooth += 1;
+            let eps = 1e-6 * x.norm();
+            for k in 0..4 {
+                let mut e = Vector4::zeros();
+                e[k] = eps;
+                let (hp, fp) = c.support(&(x + e), normal);
+                let (hm, fm) = c.support(&(x - e), normal);
+                let grad = (hp - hm) / (2.0 * eps);
+                assert!(
+                    (grad - f[k]).abs() <= 1e-5 * (1.0 + f[k].abs()),
+                    "∂h/∂c{k}: {grad} vs {}",
+                    f[k]
+                );
+                for j in 0..4 {
+                    let fd = (fp[j] - fm[j]) / (2.0 * eps);
+                    let scale = 1.0 + hess.amax();
+                    assert!(
+                        (fd - hess[(j, k)]).abs() <= 1e-4 * scale,
+                        "∂²h/∂c{j}∂c{k}: {fd} vs {}",
+                        hess[(j, k)]
+                    );
+                }
+            }
+            assert!((h - c.support(&x, normal).0).abs() <= 1e-15 * (1.0 + h));
+        }
+    }
+    assert!(smooth > 0 || frictionless == 1.0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn curvature_matches_finite_differences(seed in any::<u64>(), mag in magnitude(), hard in 0.0f64..1.0, frictionless in 0.0f64..0.5) {
+        check_curvature(seed, hard, frictionless, mag);
+    }
+}
