@@ -81,6 +81,42 @@ pub enum Curvature {
     Kink,
 }
 
+/// The smooth regions of one contact's support function, each with its own constant curvature
+/// diagonal (see [`ScaledContact::curvature_form`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Region {
+    /// Frictionless contact: `h = c1`, no curvature.
+    Linear = 0,
+    /// (3a) the cap's rim: `h = c1 + ‖D c'‖`.
+    Cap = 1,
+    /// (3b) inside the friction cone, on the unit ball: `h = ‖Ec‖`.
+    Ball = 2,
+    /// (3b) on the rim where cone and ball meet.
+    Rim = 3,
+}
+
+/// A curvature in factored form: `∇²h = α (S_region − z zᵀ)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CurvatureForm {
+    /// `h = 0` around `c`.
+    Inactive,
+    /// Smooth at `c`.
+    Smooth {
+        /// `h_{K_i}(c)`.
+        h: f64,
+        /// The maximizer, `∇h`.
+        f: [f64; 4],
+        /// The scalar factor α.
+        alpha: f64,
+        /// Which constant diagonal `S`.
+        region: Region,
+        /// The rank-one correction vector.
+        z: [f64; 4],
+    },
+    /// At a kink.
+    Kink,
+}
+
 /// One contact in scaled coordinates, with the constants its support function needs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScaledContact {
@@ -92,18 +128,26 @@ pub struct ScaledContact {
     pub mu_spin: f64,
     /// The columns of `map` as plain arrays: the oracle's inner loops over them vectorize.
     columns: [[f64; 6]; 4],
+    /// `G S Gᵀ` for each smooth [`Region`]'s curvature diagonal `S`.
+    region_images: [Matrix6<f64>; 4],
 }
 
 impl ScaledContact {
     /// A scaled contact from its map and coefficients.
     pub fn new(map: ContactMap, mu: f64, mu_spin: f64) -> ScaledContact {
         let columns = std::array::from_fn(|k| std::array::from_fn(|r| map[(r, k)]));
-        ScaledContact {
+        let mut contact = ScaledContact {
             map,
             mu,
             mu_spin,
             columns,
+            region_images: [Matrix6::zeros(); 4],
+        };
+        for region in [Region::Linear, Region::Cap, Region::Ball, Region::Rim] {
+            let s = Matrix4::from_diagonal(&Vector4::from(contact.region_diagonal(region)));
+            contact.region_images[region as usize] = map * s * map.transpose();
         }
+        contact
     }
 
     /// `c = G_iᵀu`.
@@ -199,92 +243,156 @@ impl ScaledContact {
     ///   `∇²h = E (I − x xᵀ) E / h`, `x = Ec/h`; on the rim `h = (a + μ‖y‖)/sqrt(1+μ²)` with
     ///   `y = E'c'`: `∇²h = μ/sqrt(1+μ²) · [0 0; 0 E'(I − ŷŷᵀ)E'/‖y‖]`; in the polar cone `h = 0`.
     pub fn curvature(&self, c: &Vector4<f64>, normal: bool, kink: f64) -> Curvature {
-        let scale = c.norm();
-        let tol = kink * scale;
+        match self.curvature_form(c, normal, kink) {
+            CurvatureForm::Inactive => Curvature::Inactive,
+            CurvatureForm::Kink => Curvature::Kink,
+            CurvatureForm::Smooth {
+                h,
+                f,
+                alpha,
+                region,
+                z,
+            } => {
+                let sd = self.region_diagonal(region);
+                let mut hess = Matrix4::zeros();
+                for i in 0..4 {
+                    for j in 0..4 {
+                        let diag = if i == j { sd[i] } else { 0.0 };
+                        hess[(i, j)] = alpha * (diag - z[i] * z[j]);
+                    }
+                }
+                Curvature::Smooth { h, f, hess }
+            }
+        }
+    }
+
+    /// The diagonal `S` of a smooth region's curvature `∇²h = α (S − z zᵀ)`.
+    fn region_diagonal(&self, region: Region) -> [f64; 4] {
+        let (mu, mus) = (self.mu, self.mu_spin);
+        let e4 = if mu > 0.0 { mus / mu } else { 0.0 };
+        match region {
+            Region::Linear => [0.0; 4],
+            Region::Cap => [0.0, mu * mu, mu * mu, mus * mus],
+            Region::Ball => [1.0, 1.0, 1.0, e4 * e4],
+            Region::Rim => [0.0, 1.0, 1.0, e4 * e4],
+        }
+    }
+
+    /// The curvature in factored form `∇²h = α (S − z zᵀ)`, `S` constant per region: the form
+    /// Newton steps use, since `G S Gᵀ` is precomputed and the wrench-space Hessian is then
+    /// `α (G S Gᵀ − (Gz)(Gz)ᵀ)`.
+    pub fn curvature_form(&self, c: &Vector4<f64>, normal: bool, kink: f64) -> CurvatureForm {
+        let tol = kink * c.norm();
         let (h, f) = self.support(c, normal);
         let (mu, mus) = (self.mu, self.mu_spin);
-        let mut hess = Matrix4::zeros();
         if normal {
-            let c1_rho = h;
-            let rho2 = mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3];
-            let rho = rho2.sqrt();
+            let rho = (mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3]).sqrt();
             let value = c[0] + rho;
             if value < -tol {
-                return Curvature::Inactive;
+                return CurvatureForm::Inactive;
             }
             if value <= tol {
-                return Curvature::Kink;
+                return CurvatureForm::Kink;
             }
             if mu == 0.0 {
                 // Frictionless: h = c1 is linear.
-                return Curvature::Smooth { h: c1_rho, f, hess };
+                return CurvatureForm::Smooth {
+                    h,
+                    f,
+                    alpha: 0.0,
+                    region: Region::Linear,
+                    z: [0.0; 4],
+                };
             }
             if rho <= tol {
-                return Curvature::Kink;
+                return CurvatureForm::Kink;
             }
-            let d2 = [mu * mu, mu * mu, mus * mus];
-            let w = [d2[0] * c[1], d2[1] * c[2], d2[2] * c[3]];
-            for a in 0..3 {
-                for b in 0..3 {
-                    let diag = if a == b { d2[a] / rho } else { 0.0 };
-                    hess[(a + 1, b + 1)] = diag - w[a] * w[b] / (rho * rho2);
-                }
+            // ∇²h = D²/ρ − w wᵀ/ρ³ with w = D²c' = ρ f': α = 1/ρ, z = (0, f').
+            CurvatureForm::Smooth {
+                h,
+                f,
+                alpha: 1.0 / rho,
+                region: Region::Cap,
+                z: [0.0, f[1], f[2], f[3]],
             }
-            Curvature::Smooth { h, f, hess }
         } else {
             let a = c[0];
             if mu == 0.0 {
                 return if a < -tol {
-                    Curvature::Inactive
+                    CurvatureForm::Inactive
                 } else if a <= tol {
-                    Curvature::Kink
+                    CurvatureForm::Kink
                 } else {
-                    Curvature::Smooth { h, f, hess }
+                    CurvatureForm::Smooth {
+                        h,
+                        f,
+                        alpha: 0.0,
+                        region: Region::Linear,
+                        z: [0.0; 4],
+                    }
                 };
             }
             let e4 = mus / mu;
             let y = [c[1], c[2], c[3] * e4];
             let b = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
             if a + mu * b < -tol {
-                return Curvature::Inactive;
+                return CurvatureForm::Inactive;
             }
             if a + mu * b <= tol || (b - mu * a).abs() <= tol {
-                return Curvature::Kink;
+                return CurvatureForm::Kink;
             }
-            let e = [1.0, 1.0, 1.0, e4];
             if b < mu * a {
-                let x = [a / h, y[0] / h, y[1] / h, y[2] / h];
-                for i in 0..4 {
-                    for j in 0..4 {
-                        let id = if i == j { 1.0 } else { 0.0 };
-                        hess[(i, j)] = e[i] * (id - x[i] * x[j]) * e[j] / h;
-                    }
+                // h = ‖Ec‖: ∇²h = (E² − (E²c/h)(E²c/h)ᵀ)/h, and E²c/h = f.
+                CurvatureForm::Smooth {
+                    h,
+                    f,
+                    alpha: 1.0 / h,
+                    region: Region::Ball,
+                    z: f,
                 }
             } else {
                 if b <= tol {
-                    return Curvature::Kink;
+                    return CurvatureForm::Kink;
                 }
+                // h = (a + μ‖y‖)/k: ∇²h = (μ/k)(E'² − (E'ŷ)(E'ŷ)ᵀ)/b on the c' block.
                 let k = mu / (1.0 + mu * mu).sqrt();
-                let yh = [y[0] / b, y[1] / b, y[2] / b];
-                for i in 0..3 {
-                    for j in 0..3 {
-                        let id = if i == j { 1.0 } else { 0.0 };
-                        hess[(i + 1, j + 1)] = k * e[i + 1] * (id - yh[i] * yh[j]) * e[j + 1] / b;
-                    }
+                CurvatureForm::Smooth {
+                    h,
+                    f,
+                    alpha: k / b,
+                    region: Region::Rim,
+                    z: [0.0, y[0] / b, y[1] / b, y[2] / b * e4],
                 }
             }
-            Curvature::Smooth { h, f, hess }
+        }
+    }
+
+    /// `α (G S Gᵀ − (Gz)(Gz)ᵀ)`: a factored curvature mapped to wrench space, added to `out`
+    /// (scaled by `weight`), with `S`'s image `G S Gᵀ` precomputed.
+    pub fn add_wrench_curvature(
+        &self,
+        alpha: f64,
+        region: Region,
+        z: &[f64; 4],
+        weight: f64,
+        out: &mut Matrix6<f64>,
+    ) {
+        let scale = alpha * weight;
+        if scale == 0.0 {
+            return;
+        }
+        let v = self.map * Vector4::from(*z);
+        let base = &self.region_images[region as usize];
+        for k in 0..6 {
+            for r in 0..6 {
+                out[(r, k)] += scale * (base[(r, k)] - v[r] * v[k]);
+            }
         }
     }
 
     /// `c = G_iᵀu` (public for second-order methods that work per contact).
     pub fn dual_of(&self, u: &Wrench) -> Vector4<f64> {
         self.dual(&(*u).into())
-    }
-
-    /// `G_i M G_iᵀ`: a curvature in contact coordinates mapped to wrench space.
-    pub fn wrench_hessian(&self, m: &Matrix4<f64>) -> Matrix6<f64> {
-        self.map * m * self.map.transpose()
     }
 
     /// The per-contact magnitude ‖f‖ of (3a) or (3b) for scaled components `f`.

@@ -57,6 +57,7 @@ use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
+mod newton;
 mod simplex;
 
 use simplex::{Outcome, Simplex};
@@ -82,6 +83,14 @@ pub struct RayShootingSettings {
     /// dual point of the best lower bound so far (Wentges, "Weighted Dantzig–Wolfe
     /// decomposition", 1997). 0 prices at the basis normal `u` alone.
     pub dual_smoothing: f64,
+    /// Try the Newton polish of the dual once the certified gap is below this (0 disables it).
+    pub newton_gap: f64,
+    /// Newton steps per polish.
+    pub newton_steps: usize,
+    /// Polish warm starts too. Off by default: along a trajectory the warm basis is usually one
+    /// or two pivots from a certified answer, cheaper than Newton steps, and a polished answer
+    /// leaves a coarser basis for the next query.
+    pub newton_warm: bool,
 }
 
 impl Default for RayShootingSettings {
@@ -94,6 +103,9 @@ impl Default for RayShootingSettings {
             warm_start: false,
             trace: false,
             dual_smoothing: 0.4,
+            newton_gap: 1e-2,
+            newton_steps: 8,
+            newton_warm: false,
         }
     }
 }
@@ -330,8 +342,12 @@ impl RayShootingPrepared {
         if let Outcome::Infeasible(u) = outcome {
             out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
             out.lower_bound = None;
-        } else if s.holds_real_solution() {
-            let forces = s.assemble_forces();
+        } else if s.polished || s.holds_real_solution() {
+            let forces = if s.polished {
+                s.polished_forces().to_vec()
+            } else {
+                s.assemble_forces()
+            };
             let sigma = self.set.sigma(&forces);
             out.sigma = Some(sigma);
             out.upper_bound = Some(sigma);

@@ -7,6 +7,7 @@ use std::time::Instant;
 
 use nalgebra::{Matrix6, Vector6};
 
+use super::newton::{Workspace, polish};
 use super::{Basis, RayShootingSettings, TraceRow};
 use crate::model::Wrench;
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
@@ -41,6 +42,14 @@ pub(super) struct Simplex {
     /// The dual point `u/h_W(u)` that certified `lower`.
     best_dual: Wrench,
     infeasible: Option<Wrench>,
+    /// Newton polish: scratch space, attempts made this solve, and whether its forces are the
+    /// answer.
+    newton: Workspace,
+    newton_attempts: usize,
+    pub(super) polished: bool,
+    /// This solve started from a given basis.
+    warm: bool,
+    weights: Vec<f64>,
 }
 
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
@@ -77,7 +86,67 @@ impl Simplex {
             lower: 0.0,
             best_dual: Wrench::zeros(),
             infeasible: None,
+            newton: Workspace::new(m),
+            newton_attempts: 0,
+            polished: false,
+            warm: false,
+            weights: vec![0.0; m],
         }
+    }
+
+    /// The polished forces, valid when `polished`.
+    pub(super) fn polished_forces(&self) -> &[[f64; 4]] {
+        &self.newton.forces
+    }
+
+    /// Tries the Newton polish from the current basis; σ of its forces when they certify the gap.
+    fn try_polish(
+        &mut self,
+        set: &WrenchSet,
+        settings: &RayShootingSettings,
+        d: &Wrench,
+    ) -> Option<f64> {
+        self.newton_attempts += 1;
+        let m = self.m;
+        self.weights.iter_mut().for_each(|w| *w = 0.0);
+        if set.magnitude().is_sum() {
+            // Each column of a sum magnitude is one contact's point: pool the weights by contact.
+            for j in 0..6 {
+                if self.artificial[j] || self.lambda[j] <= 0.0 {
+                    continue;
+                }
+                let column = &self.forces[j * m..(j + 1) * m];
+                if let Some(i) = column.iter().position(|f| f.iter().any(|x| *x != 0.0)) {
+                    self.weights[i] += self.lambda[j];
+                }
+            }
+        } else {
+            self.weights[0] = self.real_weight();
+        }
+        let start = if self.lower > 0.0 {
+            self.best_dual
+        } else {
+            self.u
+        };
+        let p = polish(
+            set,
+            d,
+            &start,
+            &self.weights,
+            settings.newton_steps,
+            &mut self.newton,
+        )?;
+        self.iterations += p.steps;
+        self.oracle_calls += p.calls;
+        if p.lower > self.lower {
+            self.lower = p.lower;
+            self.best_dual = p.dual;
+        }
+        let sigma = p
+            .sigma
+            .filter(|&s| s <= self.lower * (1.0 + settings.tolerance))?;
+        self.polished = true;
+        Some(sigma)
     }
 
     pub(super) fn basis(&self) -> Basis {
@@ -138,19 +207,21 @@ impl Simplex {
             let sign = if d[k] < 0.0 { -1.0 } else { 1.0 };
             self.cols[(k, k)] = sign;
         }
-        // diag(±1) is its own inverse.
+        // diag(±1) is its own inverse: no factorization needed.
         self.binv = self.cols;
         self.artificial = [true; 6];
         self.cost = Vector6::repeat(big_m);
         self.updates = 0;
+        self.lambda = self.binv * d;
+        self.u = self.binv.tr_mul(&self.cost);
     }
 
-    fn load_basis(&mut self, basis: &Basis) -> bool {
+    fn load_basis(&mut self, basis: &Basis, d: &Wrench) -> bool {
         self.cols = basis.wrenches;
         self.forces.copy_from_slice(&basis.forces);
         self.artificial = [false; 6];
         self.cost = Vector6::repeat(1.0);
-        self.refactor()
+        self.refresh(d)
     }
 
     /// `B⁻¹` from `B` by LU; false when `B` is numerically singular.
@@ -266,6 +337,9 @@ impl Simplex {
         self.iterations = 0;
         self.oracle_calls = 0;
         self.infeasible = None;
+        self.newton_attempts = 0;
+        self.polished = false;
+        self.warm = warm.is_some();
         // A dual point π with h_W(π) = 1 certifies σ*(d) ≥ πᵀd for every d. Warm starts keep the
         // previous query's best one: for a nearby wrench it is nearly tight at no oracle cost.
         // Cold starts use nothing from earlier queries.
@@ -277,13 +351,10 @@ impl Simplex {
         }
         let mut warm_ok = false;
         if let Some(basis) = warm {
-            warm_ok = self.load_basis(basis);
+            warm_ok = self.load_basis(basis, d);
         }
         if !warm_ok {
             self.load_artificial(d, settings.big_m);
-        }
-        if !self.refresh(d) {
-            return Outcome::Numerical;
         }
         if warm_ok && self.lambda.min() < -FEASIBILITY * self.lambda.abs().sum() {
             // The previous query's wrench is in the basis cone; without one, the cone's axis is.
@@ -292,24 +363,12 @@ impl Simplex {
                 Some(Outcome::Numerical | Outcome::ColdRestart) => {
                     // The warm basis was unusable: start again from the artificial basis.
                     self.load_artificial(d, settings.big_m);
-                    if !self.refresh(d) {
-                        return Outcome::Numerical;
-                    }
                 }
                 Some(done) => return done,
                 None => {}
             }
         }
-        let outcome = self.primal_phase(set, settings, d, &mut trace);
-        // The forces are assembled from weights of a fresh factorization, not of the updates.
-        match outcome {
-            Outcome::Converged | Outcome::IterationLimit | Outcome::Stalled
-                if self.updates > 0 && !self.refresh(d) =>
-            {
-                Outcome::Numerical
-            }
-            other => other,
-        }
+        self.primal_phase(set, settings, d, &mut trace)
     }
 
     /// Dual simplex pivots until `d` is in the basis cone (`None`), or an early outcome.
@@ -475,26 +534,31 @@ impl Simplex {
             if let Some(cert) = self.infeasible {
                 return Outcome::Infeasible(cert);
             }
-            let mut upper = (!artificial).then(|| self.real_weight());
+            let upper = (!artificial).then(|| self.real_weight());
             if let Some(up) = upper
                 && up <= self.lower * (1.0 + settings.tolerance)
             {
-                // Confirm on the weights of a fresh factorization before stopping: the O(6)
-                // updates drift by rounding, and the certificate must hold for the forces returned.
-                if self.updates == 0 {
+                // The weights are recomputed from B⁻¹ at every pivot with their residual
+                // checked, so the certificate holds for the forces they assemble — provided
+                // they are non-negative to rounding.
+                if self.holds_real_solution() {
                     self.record(trace, upper);
                     return Outcome::Converged;
                 }
-                if !self.refresh(d) {
-                    return Outcome::Numerical;
-                }
-                upper = Some(self.real_weight());
-                if self.holds_real_solution()
-                    && upper.is_some_and(|up| up <= self.lower * (1.0 + settings.tolerance))
-                {
-                    self.record(trace, upper);
-                    return Outcome::Converged;
-                }
+            }
+            // Close enough for Newton: polish the dual (and with it the forces); twice at most,
+            // the second time from a basis a hundred times closer.
+            if let Some(up) = upper
+                && set.magnitude().is_sum()
+                && (!self.warm || settings.newton_warm)
+                && self.newton_attempts < 2
+                && up
+                    <= self.lower
+                        * (1.0 + settings.newton_gap * 0.01f64.powi(self.newton_attempts as i32))
+                && let Some(sigma) = self.try_polish(set, settings, d)
+            {
+                self.record(trace, Some(sigma));
+                return Outcome::Converged;
             }
             self.record(trace, upper);
             if self.iterations >= settings.max_iterations {

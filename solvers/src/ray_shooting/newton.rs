@@ -1,0 +1,296 @@
+//! Newton polish: quadratic convergence on the KKT system of the dual, started from a simplex
+//! basis that is already close (method.md §5, "a further route").
+//!
+//! The dual of the minimum-force problem is `max uᵀd s.t. h_i(u) ≤ 1` for every contact (4a,
+//! sum magnitudes) or `Σ_i h_i(u) ≤ 1` (4b, max magnitudes), where each `h_i` is smooth away
+//! from a few kinks ([`ScaledContact::curvature_form`]). With the active contacts `A` (the
+//! contacts the basis uses, for 4a) the optimality conditions are
+//!
+//! ```text
+//!     4a:  Σ_{k∈A} μ_k ∇h_k(u) = d,    h_k(u) = 1  (k ∈ A)
+//!     4b:  μ Σ_i ∇h_i(u) = d,           Σ_i h_i(u) = 1
+//! ```
+//!
+//! and `∇h_i(u) = G_i f_i(u)` is contact i's support point, so a solution *is* a primal answer:
+//! contact k applies `μ_k f_k(u)` (4a) or `μ f_k(u)` (4b), which lies in its cone, balances `d`
+//! up to the KKT residual, and has σ = Σμ_k (or μ). Newton's method on this square system,
+//!
+//! ```text
+//!     [ A   G ] [δu]     [r1]      A = Σ_k μ_k ∇²h_k(u),  G = [∇h_k(u)],
+//!     [ Gᵀ  0 ] [δμ] = − [r2]      r1 = Σ_k μ_k ∇h_k − d,  r2 = h_k − 1,
+//! ```
+//!
+//! is solved through the Schur complement of `A + GGᵀ` (positive definite when the optimum is
+//! nondegenerate, while `A` alone is singular along u by homogeneity), and backtracks on the
+//! certified lower bound `φ(u) = uᵀd / h_W(u)`. It converges quadratically from the basis' best
+//! dual point and weights when `h` is smooth at the optimum — generically true for the sum
+//! magnitudes. For the max magnitudes the optimum generically lies on flat faces (several
+//! contacts at the maximal normal force with friction to spare, `∇h_i` undefined), so the solver
+//! does not try it there. When the structure is degenerate (a kink, an active contact gone
+//! inactive, an indefinite system, a negative multiplier) the polish gives up and the simplex
+//! carries on: it is an accelerator, never the only path to an answer.
+
+use nalgebra::{Matrix6, Vector4, Vector6};
+
+use crate::model::Wrench;
+use crate::oracle::{CurvatureForm, WrenchSet};
+
+/// Relative width of a kink: closer than this (relative to `‖G_iᵀu‖`) counts as on it.
+const KINK: f64 = 1e-9;
+
+/// Relative KKT residual at which the iteration stops.
+const CONVERGED: f64 = 1e-14;
+
+/// Relative KKT residual below which the polished forces are accepted as balanced.
+const ACCEPTED: f64 = 1e-12;
+
+/// Backtracking halvings of a Newton step before the polish gives up.
+const HALVINGS: i32 = 3;
+
+/// Scratch space sized for one grasp, so that a polish does not allocate.
+pub(super) struct Workspace {
+    /// The polished per-contact forces (scaled), valid after a successful polish.
+    pub forces: Vec<[f64; 4]>,
+    maximizers: Vec<[f64; 4]>,
+    /// Group of each contact (`usize::MAX`: not active).
+    group: Vec<usize>,
+}
+
+impl Workspace {
+    pub fn new(m: usize) -> Workspace {
+        Workspace {
+            forces: vec![[0.0; 4]; m],
+            maximizers: vec![[0.0; 4]; m],
+            group: vec![usize::MAX; m],
+        }
+    }
+}
+
+/// The outcome of a polish.
+pub(super) struct Polished {
+    /// Certified lower bound `uᵀd / h_W(u)` at the best evaluated dual point.
+    pub lower: f64,
+    /// That dual point scaled to `h_W = 1` (a certificate for every wrench).
+    pub dual: Wrench,
+    /// σ of `Workspace::forces`, when they were accepted.
+    pub sigma: Option<f64>,
+    /// Newton steps taken.
+    pub steps: usize,
+    /// Support-function evaluations (each costs about one oracle call).
+    pub calls: usize,
+}
+
+/// The KKT residual and Jacobian at one dual point.
+struct Kkt {
+    a: Matrix6<f64>,
+    g: Matrix6<f64>,
+    r1: Vector6<f64>,
+    r2: Vector6<f64>,
+    /// `h_W(u)` over every contact.
+    support: f64,
+    /// `uᵀd / h_W(u)`.
+    merit: f64,
+    /// `‖r1‖/‖d‖ + max |r2|`.
+    residual: f64,
+}
+
+/// Runs at most `max_steps` Newton steps from the dual `u0` and the per-contact weights
+/// `weights` (4a: the basis weight each contact carries; 4b: only `weights[0]`, the total σ).
+pub(super) fn polish(
+    set: &WrenchSet,
+    d: &Wrench,
+    u0: &Wrench,
+    weights: &[f64],
+    max_steps: usize,
+    ws: &mut Workspace,
+) -> Option<Polished> {
+    let sum = set.magnitude().is_sum();
+    let mut mu = Vector6::zeros();
+    let mut groups = 0;
+    for (i, slot) in ws.group.iter_mut().enumerate() {
+        *slot = if !sum {
+            0
+        } else if weights[i] > 0.0 {
+            if groups == 6 {
+                return None;
+            }
+            mu[groups] = weights[i];
+            groups += 1;
+            groups - 1
+        } else {
+            usize::MAX
+        };
+    }
+    if !sum {
+        groups = 1;
+        mu[0] = weights[0];
+    }
+    if groups == 0 {
+        return None;
+    }
+    let mut u = *u0;
+    let (mut calls, mut steps, mut halvings) = (0, 0, 0);
+    // The last accepted point: (u, μ, merit, step δu, step δμ).
+    let mut accepted: Option<(Wrench, Vector6<f64>, f64, Wrench, Vector6<f64>)> = None;
+    let mut best: Option<(Wrench, f64, f64)> = None;
+    let converged = loop {
+        calls += 1;
+        let Some(kkt) = evaluate(set, d, &u, &mu, groups, ws) else {
+            break false;
+        };
+        if best.is_none_or(|b| kkt.merit > b.1) {
+            best = Some((u, kkt.merit, kkt.support));
+        }
+        if let Some((u_prev, mu_prev, merit_prev, du, dmu)) = accepted
+            && kkt.merit < merit_prev * (1.0 - 1e-14)
+        {
+            // The step overshot: halve it.
+            if halvings == HALVINGS {
+                break false;
+            }
+            halvings += 1;
+            let t = 0.5f64.powi(halvings);
+            u = u_prev + du * t;
+            mu = mu_prev + dmu * t;
+            continue;
+        }
+        halvings = 0;
+        if kkt.residual <= CONVERGED {
+            break true;
+        }
+        if steps >= max_steps {
+            break kkt.residual <= ACCEPTED;
+        }
+        let Some((du, dmu)) = newton_step(&kkt, groups) else {
+            break kkt.residual <= ACCEPTED;
+        };
+        if !(du.norm() <= u.norm()) {
+            break false;
+        }
+        accepted = Some((u, mu, kkt.merit, du, dmu));
+        u += du;
+        mu += dmu;
+        steps += 1;
+    };
+    let (u_best, lower, support) = best?;
+    let mut out = Polished {
+        lower,
+        dual: u_best / support,
+        sigma: None,
+        steps,
+        calls,
+    };
+    // Forces only from a converged evaluation at the current u (the maximizers in `ws` are its).
+    if converged && mu.rows(0, groups).iter().all(|&x| x >= 0.0) {
+        for (i, slot) in ws.forces.iter_mut().enumerate() {
+            let weight = match ws.group[i] {
+                usize::MAX => 0.0,
+                k => mu[k],
+            };
+            let f = ws.maximizers[i];
+            *slot = [f[0] * weight, f[1] * weight, f[2] * weight, f[3] * weight];
+        }
+        out.sigma = Some(set.sigma(&ws.forces));
+    }
+    Some(out)
+}
+
+/// The KKT residual and Jacobian at u, and the maximizers in `ws`. `None` at a kink, or when an
+/// active contact of a sum magnitude has gone inactive.
+fn evaluate(
+    set: &WrenchSet,
+    d: &Wrench,
+    u: &Wrench,
+    mu: &Vector6<f64>,
+    groups: usize,
+    ws: &mut Workspace,
+) -> Option<Kkt> {
+    let sum = set.magnitude().is_sum();
+    let normal = set.magnitude().is_normal();
+    let mut kkt = Kkt {
+        a: Matrix6::zeros(),
+        g: Matrix6::zeros(),
+        r1: -*d,
+        r2: Vector6::zeros(),
+        support: 0.0,
+        merit: 0.0,
+        residual: 0.0,
+    };
+    for (i, c) in set.contacts().iter().enumerate() {
+        let dual = c.dual_of(u);
+        let group = ws.group[i];
+        if group == usize::MAX {
+            // Not in the active set: it only bounds the certificate.
+            ws.maximizers[i] = [0.0; 4];
+            kkt.support = kkt.support.max(c.support(&dual, normal).0);
+            continue;
+        }
+        let (h, f, alpha, region, z) = match c.curvature_form(&dual, normal, KINK) {
+            CurvatureForm::Smooth {
+                h,
+                f,
+                alpha,
+                region,
+                z,
+            } => (h, f, alpha, region, z),
+            // For the max magnitudes an inactive contact simply contributes nothing.
+            CurvatureForm::Inactive if !sum => {
+                ws.maximizers[i] = [0.0; 4];
+                continue;
+            }
+            _ => return None,
+        };
+        kkt.support = if sum {
+            kkt.support.max(h)
+        } else {
+            kkt.support + h
+        };
+        ws.maximizers[i] = f;
+        let g = c.map * Vector4::from(f);
+        kkt.r1 += g * mu[group];
+        kkt.r2[group] += h;
+        let mut column = kkt.g.column_mut(group);
+        column += g;
+        c.add_wrench_curvature(alpha, region, &z, mu[group], &mut kkt.a);
+    }
+    for k in 0..groups {
+        kkt.r2[k] -= 1.0;
+    }
+    kkt.residual = kkt.r1.norm() / d.norm() + kkt.r2.rows(0, groups).amax();
+    if !(kkt.residual.is_finite() && kkt.support > 0.0) {
+        return None;
+    }
+    kkt.merit = u.dot(d) / kkt.support;
+    Some(kkt)
+}
+
+/// One Newton step by the Schur complement of `A' = A + GGᵀ`. Adding `G` times the second block
+/// row (`Gᵀδu = −r2`) to the first gives `A' δu + G δμ = −r1 − G r2`; then
+/// `(Gᵀ A'⁻¹ G) δμ = Gᵀ A'⁻¹ (−r1 − G r2) + r2` and `δu = A'⁻¹ (−r1 − G r2 − G δμ)`. Both
+/// Cholesky factorizations fail, and so does the step, when the optimum is degenerate.
+fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
+    // Only the first `groups` columns of G are in use; the rest are zero.
+    let g = kkt.g;
+    let r2 = kkt.r2;
+    let a = kkt.a + g * g.transpose();
+    let chol = a.cholesky()?;
+    let b1 = -kkt.r1 - g * r2;
+    let ainv_b1 = chol.solve(&b1);
+    let ainv_g = chol.solve(&g);
+    let mut schur = g.transpose() * ainv_g;
+    let mut rhs = g.transpose() * ainv_b1 + r2;
+    // Unused multipliers: identity rows, zero right side.
+    for k in groups..6 {
+        schur.fill_row(k, 0.0);
+        schur.fill_column(k, 0.0);
+        schur[(k, k)] = 1.0;
+        rhs[k] = 0.0;
+    }
+    let dmu = schur.cholesky()?.solve(&rhs);
+    let du = ainv_b1 - ainv_g * dmu;
+    if du.iter().chain(dmu.iter()).all(|x| x.is_finite()) {
+        Some((du, dmu))
+    } else {
+        None
+    }
+}
