@@ -243,7 +243,7 @@ impl ScaledContact {
     ///   `∇²h = E (I − x xᵀ) E / h`, `x = Ec/h`; on the rim `h = (a + μ‖y‖)/sqrt(1+μ²)` with
     ///   `y = E'c'`: `∇²h = μ/sqrt(1+μ²) · [0 0; 0 E'(I − ŷŷᵀ)E'/‖y‖]`; in the polar cone `h = 0`.
     pub fn curvature(&self, c: &Vector4<f64>, normal: bool, kink: f64) -> Curvature {
-        match self.curvature_form(c, normal, kink) {
+        match self.curvature_form(c, normal, kink, false) {
             CurvatureForm::Inactive => Curvature::Inactive,
             CurvatureForm::Kink => Curvature::Kink,
             CurvatureForm::Smooth {
@@ -266,6 +266,57 @@ impl ScaledContact {
         }
     }
 
+    /// The rim piece of the support function, unclipped (see [`ScaledContact::curvature_form`]).
+    fn rim_piece(&self, c: &Vector4<f64>, normal: bool, tol: f64) -> CurvatureForm {
+        let (mu, mus) = (self.mu, self.mu_spin);
+        if mu == 0.0 {
+            // Frictionless: h = c1 on both sides, linear.
+            return CurvatureForm::Smooth {
+                h: c[0],
+                f: [1.0, 0.0, 0.0, 0.0],
+                alpha: 0.0,
+                region: Region::Linear,
+                z: [0.0; 4],
+            };
+        }
+        if normal {
+            let rho = (mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3]).sqrt();
+            if rho <= tol {
+                return CurvatureForm::Kink;
+            }
+            let f = [
+                1.0,
+                mu * mu * c[1] / rho,
+                mu * mu * c[2] / rho,
+                mus * mus * c[3] / rho,
+            ];
+            CurvatureForm::Smooth {
+                h: c[0] + rho,
+                f,
+                alpha: 1.0 / rho,
+                region: Region::Cap,
+                z: [0.0, f[1], f[2], f[3]],
+            }
+        } else {
+            let e4 = mus / mu;
+            let y = [c[1], c[2], c[3] * e4];
+            let b = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
+            if b <= tol {
+                return CurvatureForm::Kink;
+            }
+            let r = 1.0 / (1.0 + mu * mu).sqrt();
+            let k = mu * r;
+            let f = [r, k * y[0] / b, k * y[1] / b, k * y[2] / b * e4];
+            CurvatureForm::Smooth {
+                h: (c[0] + mu * b) * r,
+                f,
+                alpha: k / b,
+                region: Region::Rim,
+                z: [0.0, y[0] / b, y[1] / b, y[2] / b * e4],
+            }
+        }
+    }
+
     /// The diagonal `S` of a smooth region's curvature `∇²h = α (S − z zᵀ)`.
     fn region_diagonal(&self, region: Region) -> [f64; 4] {
         let (mu, mus) = (self.mu, self.mu_spin);
@@ -281,8 +332,21 @@ impl ScaledContact {
     /// The curvature in factored form `∇²h = α (S − z zᵀ)`, `S` constant per region: the form
     /// Newton steps use, since `G S Gᵀ` is precomputed and the wrench-space Hessian is then
     /// `α (G S Gᵀ − (Gz)(Gz)ᵀ)`.
-    pub fn curvature_form(&self, c: &Vector4<f64>, normal: bool, kink: f64) -> CurvatureForm {
+    ///
+    /// With `extend`, the value is not clipped at 0: the rim piece (`c1 + ρ` for 3a,
+    /// `(a + μb)/sqrt(1+μ²)` for 3b) is evaluated on both sides of the boundary `h = 0`, which is
+    /// where a contact below the maximal magnitude of a max magnitude sits.
+    pub fn curvature_form(
+        &self,
+        c: &Vector4<f64>,
+        normal: bool,
+        kink: f64,
+        extend: bool,
+    ) -> CurvatureForm {
         let tol = kink * c.norm();
+        if extend {
+            return self.rim_piece(c, normal, tol);
+        }
         let (h, f) = self.support(c, normal);
         let (mu, mus) = (self.mu, self.mu_spin);
         if normal {

@@ -221,6 +221,38 @@ fn degenerate_directions() {
     }
 }
 
+/// The unclipped rim piece (`curvature_form` with `extend`) against its own finite differences:
+/// its gradient is the rim maximizer, its value the support function wherever that is positive and
+/// on the rim.
+fn check_rim_piece(
+    c: &grasp_solvers::oracle::ScaledContact,
+    x: &nalgebra::Vector4<f64>,
+    normal: bool,
+) {
+    use grasp_solvers::oracle::CurvatureForm;
+    let piece = |y: &nalgebra::Vector4<f64>| match c.curvature_form(y, normal, 1e-9, true) {
+        CurvatureForm::Smooth { h, f, alpha, z, .. } => Some((h, f, alpha, z)),
+        _ => None,
+    };
+    let Some((h, f, _, _)) = piece(x) else { return };
+    let eps = 1e-6 * x.norm();
+    for k in 0..4 {
+        let mut e = nalgebra::Vector4::zeros();
+        e[k] = eps;
+        let (Some((hp, _, _, _)), Some((hm, _, _, _))) = (piece(&(x + e)), piece(&(x - e))) else {
+            return;
+        };
+        let grad = (hp - hm) / (2.0 * eps);
+        assert!(
+            (grad - f[k]).abs() <= 1e-5 * (1.0 + f[k].abs()),
+            "rim piece ∂h/∂c{k}: {grad} vs {}",
+            f[k]
+        );
+    }
+    // Never above the support function (it is one of the pieces the support maximizes over).
+    assert!(h <= c.support(x, normal).0.max(0.0) + 1e-12 * x.norm());
+}
+
 /// Finite differences of the support function confirm the closed-form gradient (the maximizer)
 /// and Hessian of `ScaledContact::curvature`, in every smooth region.
 fn check_curvature(seed: u64, hard: f64, frictionless: f64, magnitude: Magnitude) {
@@ -235,6 +267,7 @@ fn check_curvature(seed: u64, hard: f64, frictionless: f64, magnitude: Magnitude
             let u = unit_wrench(&mut rng);
             let x = c.dual_of(&u);
             let Curvature::Smooth { h, f, hess } = c.curvature(&x, normal, 1e-6) else {
+                check_rim_piece(c, &x, normal);
                 continue;
             };
             smooth += 1;

@@ -409,6 +409,8 @@ fn iteration_limit_reports_bounds_so_far() {
     let mut rs = RayShooting::new(RayShootingSettings {
         tolerance: 1e-12,
         max_iterations: 25,
+        // Newton would certify 1e-12 well within 25 iterations: test the simplex's own limit.
+        newton_gap: 0.0,
         ..Default::default()
     })
     .prepare(&grasp, Magnitude::NormalMax)

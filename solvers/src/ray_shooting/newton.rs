@@ -94,36 +94,60 @@ struct Kkt {
     residual: f64,
 }
 
-/// Runs at most `max_steps` Newton steps from the dual `u0` and the per-contact weights
-/// `weights` (4a: the basis weight each contact carries; 4b: only `weights[0]`, the total σ).
+/// Runs at most `max_steps` Newton steps from the dual `u0`. `carried` is the magnitude each
+/// contact carries in the simplex basis' forces (for 4a the basis weight of its columns), `upper`
+/// their σ and `gap` the basis' certified relative gap, from which the contacts' roles are
+/// guessed (see the module docs).
+#[allow(clippy::too_many_arguments)]
 pub(super) fn polish(
     set: &WrenchSet,
     d: &Wrench,
     u0: &Wrench,
-    weights: &[f64],
+    carried: &[f64],
+    upper: f64,
+    gap: f64,
     max_steps: usize,
     ws: &mut Workspace,
 ) -> Option<Polished> {
     let sum = set.magnitude().is_sum();
     let mut mu = Vector6::zeros();
+    let mut target = [1.0; 6];
     let mut groups = 0;
+    if !sum {
+        // Group 0: the contacts at the maximal magnitude, sharing σ and Σ h_i = 1.
+        mu[0] = upper;
+        groups = 1;
+    }
+    // A contact is at the maximal magnitude if it is within a few gaps of it (the basis' forces
+    // are only that accurate), and carries nothing below a small fraction of it.
+    let full = 1.0 - 4.0 * gap.max(1e-9);
     for (i, slot) in ws.group.iter_mut().enumerate() {
-        *slot = if !sum {
+        let w = carried[i];
+        *slot = if sum {
+            if w > 0.0 {
+                if groups == 6 {
+                    return None;
+                }
+                mu[groups] = w;
+                groups += 1;
+                groups - 1
+            } else {
+                usize::MAX
+            }
+        } else if w >= full * upper {
             0
-        } else if weights[i] > 0.0 {
+        } else if w > 1e-6 * upper {
+            // Below the maximum, on the cone's side: h_i(u) = 0 with its own multiplier.
             if groups == 6 {
                 return None;
             }
-            mu[groups] = weights[i];
+            mu[groups] = w;
+            target[groups] = 0.0;
             groups += 1;
             groups - 1
         } else {
             usize::MAX
         };
-    }
-    if !sum {
-        groups = 1;
-        mu[0] = weights[0];
     }
     if groups == 0 {
         return None;
@@ -135,7 +159,7 @@ pub(super) fn polish(
     let mut best: Option<(Wrench, f64, f64)> = None;
     let converged = loop {
         calls += 1;
-        let Some(kkt) = evaluate(set, d, &u, &mu, groups, ws) else {
+        let Some(kkt) = evaluate(set, d, &u, &mu, &target, groups, ws) else {
             break false;
         };
         if best.is_none_or(|b| kkt.merit > b.1) {
@@ -181,7 +205,9 @@ pub(super) fn polish(
         calls,
     };
     // Forces only from a converged evaluation at the current u (the maximizers in `ws` are its).
-    if converged && mu.rows(0, groups).iter().all(|&x| x >= 0.0) {
+    // Multipliers must be forces: non-negative, and below the maximum for the partial contacts.
+    let admissible = (0..groups).all(|k| mu[k] >= 0.0 && (sum || k == 0 || mu[k] <= mu[0]));
+    if converged && admissible {
         for (i, slot) in ws.forces.iter_mut().enumerate() {
             let weight = match ws.group[i] {
                 usize::MAX => 0.0,
@@ -202,6 +228,7 @@ fn evaluate(
     d: &Wrench,
     u: &Wrench,
     mu: &Vector6<f64>,
+    target: &[f64; 6],
     groups: usize,
     ws: &mut Workspace,
 ) -> Option<Kkt> {
@@ -222,10 +249,18 @@ fn evaluate(
         if group == usize::MAX {
             // Not in the active set: it only bounds the certificate.
             ws.maximizers[i] = [0.0; 4];
-            kkt.support = kkt.support.max(c.support(&dual, normal).0);
+            let h = c.support(&dual, normal).0;
+            kkt.support = if sum {
+                kkt.support.max(h)
+            } else {
+                kkt.support + h
+            };
             continue;
         }
-        let (h, f, alpha, region, z) = match c.curvature_form(&dual, normal, KINK) {
+        // A contact below the maximum sits on the boundary h_i = 0 of its active region: there
+        // the smooth piece that meets it (the rim's) is what the equation h_i(u) = 0 is about.
+        let partial = target[group] == 0.0;
+        let (h, f, alpha, region, z) = match c.curvature_form(&dual, normal, KINK, partial) {
             CurvatureForm::Smooth {
                 h,
                 f,
@@ -233,17 +268,19 @@ fn evaluate(
                 region,
                 z,
             } => (h, f, alpha, region, z),
-            // For the max magnitudes an inactive contact simply contributes nothing.
-            CurvatureForm::Inactive if !sum => {
-                ws.maximizers[i] = [0.0; 4];
-                continue;
-            }
             _ => return None,
         };
-        kkt.support = if sum {
-            kkt.support.max(h)
+        // The certificate needs the true h_{K_i}: off its own region the rim piece of a partial
+        // contact can be below it (inside the cone, for 3b).
+        let true_h = if partial {
+            c.support(&dual, normal).0
         } else {
-            kkt.support + h
+            h
+        };
+        kkt.support = if sum {
+            kkt.support.max(true_h)
+        } else {
+            kkt.support + true_h
         };
         ws.maximizers[i] = f;
         let g = c.map * Vector4::from(f);
@@ -254,7 +291,7 @@ fn evaluate(
         c.add_wrench_curvature(alpha, region, &z, mu[group], &mut kkt.a);
     }
     for k in 0..groups {
-        kkt.r2[k] -= 1.0;
+        kkt.r2[k] -= target[k];
     }
     kkt.residual = kkt.r1.norm() / d.norm() + kkt.r2.rows(0, groups).amax();
     if !(kkt.residual.is_finite() && kkt.support > 0.0) {

@@ -109,6 +109,7 @@ impl Simplex {
         self.newton_attempts += 1;
         let m = self.m;
         self.weights.iter_mut().for_each(|w| *w = 0.0);
+        let upper = self.real_weight();
         if set.magnitude().is_sum() {
             // Each column of a sum magnitude is one contact's point: pool the weights by contact.
             for j in 0..6 {
@@ -121,18 +122,35 @@ impl Simplex {
                 }
             }
         } else {
-            self.weights[0] = self.real_weight();
+            // The magnitude each contact carries in the basis' forces.
+            let normal = set.magnitude().is_normal();
+            for (i, c) in set.contacts().iter().enumerate() {
+                let mut f = [0.0; 4];
+                for j in 0..6 {
+                    if self.artificial[j] || self.lambda[j] <= 0.0 {
+                        continue;
+                    }
+                    let column = &self.forces[j * m + i];
+                    for q in 0..4 {
+                        f[q] += self.lambda[j] * column[q];
+                    }
+                }
+                self.weights[i] = c.magnitude(&f, normal);
+            }
         }
         let start = if self.lower > 0.0 {
             self.best_dual
         } else {
             self.u
         };
+        let gap = upper / self.lower.max(f64::MIN_POSITIVE) - 1.0;
         let p = polish(
             set,
             d,
             &start,
             &self.weights,
+            upper,
+            gap,
             settings.newton_steps,
             &mut self.newton,
         )?;
@@ -549,7 +567,6 @@ impl Simplex {
             // Close enough for Newton: polish the dual (and with it the forces); twice at most,
             // the second time from a basis a hundred times closer.
             if let Some(up) = upper
-                && set.magnitude().is_sum()
                 && (!self.warm || settings.newton_warm)
                 && self.newton_attempts < 2
                 && up
