@@ -446,12 +446,8 @@ impl ScaledContact {
             return;
         }
         let v = self.map * Vector4::from(*z);
-        let base = &self.region_images[region as usize];
-        for k in 0..6 {
-            for r in 0..6 {
-                out[(r, k)] += scale * (base[(r, k)] - v[r] * v[k]);
-            }
-        }
+        *out += self.region_images[region as usize] * scale;
+        out.ger(-scale, &v, &v, 1.0);
     }
 
     /// `c = G_iᵀu` (public for second-order methods that work per contact).

@@ -306,25 +306,37 @@ fn evaluate(
 /// `(Gᵀ A'⁻¹ G) δμ = Gᵀ A'⁻¹ (−r1 − G r2) + r2` and `δu = A'⁻¹ (−r1 − G r2 − G δμ)`. Both
 /// Cholesky factorizations fail, and so does the step, when the optimum is degenerate.
 fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
-    // Only the first `groups` columns of G are in use; the rest are zero.
-    let g = kkt.g;
-    let r2 = kkt.r2;
-    let a = kkt.a + g * g.transpose();
+    // Only the first `groups` columns of G are in use.
+    let mut a = kkt.a;
+    for k in 0..groups {
+        let g = kkt.g.column(k);
+        a.ger(1.0, &g, &g, 1.0);
+    }
     let chol = a.cholesky()?;
-    let b1 = -kkt.r1 - g * r2;
+    let mut b1 = -kkt.r1;
+    for k in 0..groups {
+        b1 -= kkt.g.column(k) * kkt.r2[k];
+    }
     let ainv_b1 = chol.solve(&b1);
-    let ainv_g = chol.solve(&g);
-    let mut schur = g.transpose() * ainv_g;
-    let mut rhs = g.transpose() * ainv_b1 + r2;
-    // Unused multipliers: identity rows, zero right side.
-    for k in groups..6 {
-        schur.fill_row(k, 0.0);
-        schur.fill_column(k, 0.0);
-        schur[(k, k)] = 1.0;
-        rhs[k] = 0.0;
+    let mut ainv_g = Matrix6::zeros();
+    for k in 0..groups {
+        ainv_g.set_column(k, &chol.solve(&kkt.g.column(k).into_owned()));
+    }
+    // The Schur complement Gᵀ A'⁻¹ G, padded with the identity for unused multipliers.
+    let mut schur = Matrix6::identity();
+    let mut rhs = Vector6::zeros();
+    for k in 0..groups {
+        let gk = kkt.g.column(k);
+        for l in 0..groups {
+            schur[(k, l)] = gk.dot(&ainv_g.column(l));
+        }
+        rhs[k] = gk.dot(&ainv_b1) + kkt.r2[k];
     }
     let dmu = schur.cholesky()?.solve(&rhs);
-    let du = ainv_b1 - ainv_g * dmu;
+    let mut du = ainv_b1;
+    for k in 0..groups {
+        du -= ainv_g.column(k) * dmu[k];
+    }
     if du.iter().chain(dmu.iter()).all(|x| x.is_finite()) {
         Some((du, dmu))
     } else {
