@@ -103,7 +103,7 @@ impl Default for RayShootingSettings {
             warm_start: false,
             trace: false,
             dual_smoothing: 0.4,
-            newton_gap: 1e-2,
+            newton_gap: 3e-2,
             newton_steps: 8,
             newton_warm: false,
         }

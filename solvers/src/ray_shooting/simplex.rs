@@ -533,13 +533,30 @@ impl Simplex {
         // without changing either bound.
         let mut best = (f64::INFINITY, 0.0);
         let mut since_progress = 0;
+        // A stalled or numerically broken basis is abandoned once: the solve restarts from the
+        // artificial basis, keeping its certified lower bound, with plain pricing.
+        let mut restarted = false;
+        let mut smooth = settings.dual_smoothing;
+        macro_rules! restart_or {
+            ($outcome:expr) => {{
+                if restarted {
+                    return $outcome;
+                }
+                restarted = true;
+                smooth = 0.0;
+                best = (f64::INFINITY, 0.0);
+                since_progress = 0;
+                self.polished = false;
+                self.load_artificial(d, settings.big_m);
+                continue;
+            }};
+        }
         loop {
             let scale = self.lambda.abs().sum();
             let artificial = self.has_artificial_weight(scale);
             let u = self.u;
             // Price at the smoothed dual point (Wentges) first: its support point is taken if it
             // improves on the current basis; otherwise ("mis-pricing") price at u itself.
-            let smooth = settings.dual_smoothing;
             let mut h = f64::NAN;
             if smooth > 0.0 && self.lower > 0.0 && !artificial {
                 let smoothed = self.best_dual * smooth + u * (1.0 - smooth);
@@ -586,14 +603,14 @@ impl Simplex {
                 best = (best.0.min(up), best.1.max(self.lower));
                 since_progress = if progress { 0 } else { since_progress + 1 };
                 if since_progress >= STALL_PIVOTS {
-                    return Outcome::Stalled;
+                    restart_or!(Outcome::Stalled);
                 }
             }
             // Reduced cost of the support point: 1 − h (its cost is 1, its price uᵀs = h).
             if h <= 1.0 + settings.tolerance * 1e-3 {
                 if !artificial {
                     // Nothing improves yet the gap is open: rounding has the last word.
-                    return Outcome::Converged;
+                    return Outcome::Stalled;
                 }
                 // Artificial weight left at a Big-M optimum: infeasible, or M too small.
                 let phase_one: Vector6<f64> =
@@ -617,10 +634,10 @@ impl Simplex {
             }
             let alpha = self.binv * self.support.wrench;
             let Some(r) = self.ratio_test(&alpha) else {
-                return Outcome::Numerical;
+                restart_or!(Outcome::Numerical);
             };
             if !self.pivot(r, &alpha, d, settings.refactor_every) {
-                return Outcome::Numerical;
+                restart_or!(Outcome::Numerical);
             }
         }
     }
