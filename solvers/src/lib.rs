@@ -10,7 +10,7 @@
 //!
 //! * [`model`] — contacts, friction cones, magnitudes, scaled wrench coordinates.
 //! * [`oracle`] — the support function of `W` and its support points with their forces.
-//! * [`verify`] — recompute residual, cone violation and σ from any solver's forces.
+//! * [`mod@verify`] — recompute residual, cone violation and σ from any solver's forces.
 //! * [`solver`] — the prepare-once / solve-many interface and the registry of methods.
 //! * [`socp`] — the reference SOCP (clarabel).
 //! * [`ray_shooting`] — iterative ray shooting (column generation priced by the oracle), cold or

@@ -153,22 +153,25 @@ impl ScaledContact {
     /// `c = G_iᵀu`.
     #[inline]
     fn dual(&self, u: &[f64; 6]) -> Vector4<f64> {
-        let mut c = [0.0; 4];
-        for (ck, col) in c.iter_mut().zip(&self.columns) {
-            *ck = col.iter().zip(u).map(|(a, b)| a * b).sum();
-        }
-        Vector4::from(c)
+        let dot = |col: &[f64; 6]| {
+            (col[0] * u[0] + col[1] * u[1])
+                + (col[2] * u[2] + col[3] * u[3])
+                + (col[4] * u[4] + col[5] * u[5])
+        };
+        Vector4::new(
+            dot(&self.columns[0]),
+            dot(&self.columns[1]),
+            dot(&self.columns[2]),
+            dot(&self.columns[3]),
+        )
     }
 
     /// `w += G_i f`.
     #[inline]
     fn add_wrench(&self, f: &[f64; 4], w: &mut [f64; 6]) {
-        for (fk, col) in f.iter().zip(&self.columns) {
-            if *fk != 0.0 {
-                for (wr, g) in w.iter_mut().zip(col) {
-                    *wr += fk * g;
-                }
-            }
+        for r in 0..6 {
+            w[r] += (f[0] * self.columns[0][r] + f[1] * self.columns[1][r])
+                + (f[2] * self.columns[2][r] + f[3] * self.columns[3][r]);
         }
     }
 
@@ -522,7 +525,7 @@ impl WrenchSet {
         self.grasp.frame().to_scaled(w)
     }
 
-    /// σ of scaled per-contact forces (no feasibility check: see [`crate::verify`]).
+    /// σ of scaled per-contact forces (no feasibility check: see [`crate::verify()`]).
     pub fn sigma(&self, forces: &[[f64; 4]]) -> f64 {
         let normal = self.magnitude.is_normal();
         let each = self

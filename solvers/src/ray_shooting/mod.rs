@@ -30,22 +30,32 @@
 //! `t*` is found by a safeguarded Newton iteration on the convex function `t ↦ h_W(u(t))`, whose
 //! derivative is `−ρ_rᵀ s(t)`. Along a slowly varying wrench this takes zero or one pivot per query.
 //!
-//! Numerics: `B⁻¹` is updated by rank-one (eta) updates and refactorized from `B` every
-//! `refactor_every` pivots, when the equilibrium residual `‖Bλ − d‖` grows, and before the forces are
-//! assembled. The ratio test is Harris' two-pass test, which among near-ties leaves the column
-//! with the largest pivot element; degenerate pivots (λ_r = 0, frequent for `normal-sum`, whose
-//! `W` is the hull of 4-dimensional pieces) change `u` and so cannot repeat a basis without the
-//! lower bound stalling, which the iteration limit bounds.
+//! Numerics: `B⁻¹` is updated by rank-one (eta) updates; the weights are recomputed from it at
+//! every pivot and their equilibrium residual `‖Bλ − d‖` checked, and `B` is refactorized every
+//! `refactor_every` pivots or as soon as that residual grows. A basis whose 1-norm condition
+//! number passes 1e13 counts as singular. The ratio test is Harris' two-pass test, which among
+//! near-ties leaves the column with the largest pivot element. Degenerate pivots (λ_r = 0,
+//! frequent for `normal-sum`, whose `W` is the hull of 4-dimensional pieces, and for symmetric
+//! grasps) can stall at tight tolerances; a solve whose bounds have not moved for 40 pivots, or
+//! whose basis turns singular, restarts once from the artificial basis with plain pricing,
+//! keeping its certified lower bound, and otherwise ends `stalled` with the bounds it has.
 //!
 //! Pricing is stabilized by dual smoothing (Wentges 1997): the oracle is first called at a point
 //! between the current basis normal `u` and the dual point of the best lower bound so far; its
 //! support point enters if it improves on the basis (`uᵀs > 1`), else `u` itself is priced. On
 //! random 4-contact grasps this cuts the pivots to a 1e-6 gap by about 30% for `normal-max`
-//! (77 → 54) and slightly for `normal-sum` (42 → 39).
+//! (77 → 55) and slightly for `normal-sum` (42 → 38).
+//!
+//! Once the gap is below `newton_gap` (3e-2), a Newton polish (`newton.rs`) of the dual's KKT system
+//! takes over, seeded by the basis' weights and best dual point; it converges quadratically where
+//! the optimum is smooth in the dual and roughly halves the iterations of a cold solve (38 → 19
+//! for `normal-sum`, 55 → 26 for `normal-max`). It is off for warm starts, whose basis is usually
+//! one or two pivots from a certified answer.
 //!
 //! Every oracle call also yields a certified lower bound; the best one is kept. Every answer is
 //! feasible and balances `d` up to rounding (the forces are non-negative combinations of support
-//! points' forces), and is certified within the reported gap.
+//! points' forces, or the polish's multiples of maximizers), and is certified within the reported
+//! gap: `upper_bound` is σ of the returned forces, `lower_bound` the best `uᵀd / h_W(u)`.
 
 use std::time::Instant;
 
