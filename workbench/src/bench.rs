@@ -14,7 +14,8 @@ use std::time::Instant;
 
 use grasp_solvers::random::{GraspSampler, Shape, wrench_directions};
 use grasp_solvers::{
-    ForceDistributor, PreparedGrasp, Socp, SocpSettings, SolverChoice, SolverKind, Status, verify,
+    ForceDistributor, PreparedGrasp, RayShooting, RayShootingSettings, Socp, SocpSettings,
+    SolverChoice, SolverKind, Status, verify,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -66,6 +67,60 @@ struct ReferenceInfo {
     tolerance: f64,
     /// Queries whose reference did not solve (their errors are not counted).
     failures: usize,
+    /// Queries whose SOCP σ fell outside ray shooting's certified interval (see [`Reference`]).
+    disagreements: usize,
+}
+
+/// σ* for the error columns: the SOCP at tolerance 1e-10, an answer independent of the
+/// oracle-based methods, cross-checked against the interval ray shooting certifies at 1e-10
+/// (method.md §7). A SOCP σ outside that interval by more than the SOCP's own accuracy (1e-8
+/// relative: its forces leave the cones by about its tolerance, and `weighted-max` often ends at
+/// reduced accuracy) is counted as a disagreement; errors below ~1e-9 are below the reference's
+/// resolution.
+struct Reference {
+    socp: Box<dyn PreparedGrasp>,
+    bounds: Box<dyn PreparedGrasp>,
+    disagreements: usize,
+}
+
+/// Relative slack of the SOCP reference against the certified interval.
+const REFERENCE_SLACK: f64 = 1e-8;
+
+impl Reference {
+    fn prepare(
+        grasp: &grasp_solvers::Grasp,
+        magnitude: grasp_solvers::Magnitude,
+    ) -> Result<Reference, String> {
+        let socp = Socp::new(SocpSettings::reference())
+            .prepare(grasp, magnitude)
+            .map_err(|e| e.to_string())?;
+        let bounds = RayShooting::new(RayShootingSettings {
+            tolerance: SocpSettings::REFERENCE_TOLERANCE,
+            ..Default::default()
+        })
+        .prepare(grasp, magnitude)
+        .map_err(|e| e.to_string())?;
+        Ok(Reference {
+            socp: Box::new(socp),
+            bounds: Box::new(bounds),
+            disagreements: 0,
+        })
+    }
+
+    fn sigma(&mut self, d: &grasp_solvers::Wrench) -> Result<Option<f64>, String> {
+        let socp = self.socp.solve(d).map_err(|e| e.to_string())?;
+        let certified = self.bounds.solve(d).map_err(|e| e.to_string())?;
+        let sigma = match (socp.status, socp.sigma) {
+            (Status::Solved | Status::ReducedAccuracy, Some(x)) => Some(x),
+            _ => None,
+        };
+        if let (Some(x), Some(lo), Some(up)) = (sigma, certified.lower_bound, certified.upper_bound)
+            && (x < lo * (1.0 - REFERENCE_SLACK) || x > up * (1.0 + REFERENCE_SLACK))
+        {
+            self.disagreements += 1;
+        }
+        Ok(sigma)
+    }
 }
 
 #[derive(Default)]
@@ -128,14 +183,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         None => None,
     };
 
-    let reference = Socp::new(SocpSettings::reference());
     let mut samples: Vec<Samples> = choices.iter().map(|_| Samples::default()).collect();
     let mut reference_failures = 0;
+    let mut reference_disagreements = 0;
     let mut wrench_rng = ChaCha8Rng::seed_from_u64(args.seed.wrapping_add(0x9e37_79b9));
     for (g, s) in sampled.iter().enumerate() {
-        let mut reference = reference
-            .prepare(&s.grasp, args.magnitude)
-            .map_err(|e| e.to_string())?;
+        let mut reference = Reference::prepare(&s.grasp, args.magnitude)?;
         let mut prepared: Vec<Box<dyn PreparedGrasp>> = Vec::with_capacity(choices.len());
         for (k, choice) in choices.iter().enumerate() {
             let start = Instant::now();
@@ -151,14 +204,10 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             .iter()
             .enumerate()
         {
-            let truth = reference.solve(d).map_err(|e| e.to_string())?;
-            let sigma_star = match (truth.status, truth.sigma) {
-                (Status::Solved | Status::ReducedAccuracy, Some(x)) => Some(x),
-                _ => {
-                    reference_failures += 1;
-                    None
-                }
-            };
+            let sigma_star = reference.sigma(d)?;
+            if sigma_star.is_none() {
+                reference_failures += 1;
+            }
             for r in 0..choices.len() {
                 let k = (j + r) % choices.len();
                 let start = Instant::now();
@@ -215,6 +264,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         if let Some(w) = raw.as_mut() {
             w.flush().map_err(|e| e.to_string())?;
         }
+        reference_disagreements += reference.disagreements;
     }
 
     let mut summaries: Vec<SolverSummary> = choices
@@ -241,6 +291,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             solver: "socp",
             tolerance: SocpSettings::REFERENCE_TOLERANCE,
             failures: reference_failures,
+            disagreements: reference_disagreements,
         },
         solvers: summaries,
     };
@@ -276,7 +327,7 @@ fn summarize(kind: SolverKind, s: &mut Samples) -> SolverSummary {
 
 fn text(r: &BenchReport) -> String {
     let mut out = format!(
-        "{} contacts, {} grasps × {} wrenches, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} ({} failures)\n",
+        "{} contacts, {} grasps × {} wrenches, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} ({} failures, {} outside ray-shooting's certified bounds)\n",
         r.contacts,
         r.grasps,
         r.wrenches,
@@ -286,7 +337,8 @@ fn text(r: &BenchReport) -> String {
             .map_or("default".to_string(), |t| format!("{t:e}")),
         r.rejected_draws,
         r.reference.tolerance,
-        r.reference.failures
+        r.reference.failures,
+        r.reference.disagreements
     );
     let mut t = Table::new([
         "solver",

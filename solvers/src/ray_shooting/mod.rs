@@ -361,6 +361,9 @@ impl RayShootingPrepared {
             let sigma = self.set.sigma(&forces);
             out.sigma = Some(sigma);
             out.upper_bound = Some(sigma);
+            // When both bounds are tight to rounding they can cross by an ulp; a lower bound may
+            // always be lowered.
+            out.lower_bound = out.lower_bound.map(|lo| lo.min(sigma));
             out.contacts = self.set.to_contact_forces(&forces);
             if matches!(
                 outcome,
