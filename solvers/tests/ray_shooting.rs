@@ -299,8 +299,10 @@ fn bounds_improve_monotonically_in_the_trace() {
             }
             let last = trace.last().unwrap();
             assert!(last.gap.unwrap() <= 1e-9);
+            // The reported lower bound is the trace's, lowered to σ when rounding lifts it above
+            // (the polished forces balance d to a 1e-14 KKT residual).
             assert!(
-                (last.lower_bound - sol.lower_bound.unwrap()).abs() <= 1e-15 * last.lower_bound
+                (last.lower_bound - sol.lower_bound.unwrap()).abs() <= 1e-13 * last.lower_bound
             );
         }
     }

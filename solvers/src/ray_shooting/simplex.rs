@@ -583,7 +583,9 @@ impl Simplex {
             }
             // Close enough for Newton: polish the dual (and with it the forces); twice at most,
             // the second time from a basis a hundred times closer.
+            // (Only for tolerances well below the trigger: a loose one is a few pivots away.)
             if let Some(up) = upper
+                && settings.tolerance < 0.01 * settings.newton_gap
                 && (!self.warm || settings.newton_warm)
                 && self.newton_attempts < 2
                 && up
