@@ -2,8 +2,8 @@
 //! SOCP solve, by contact count, on seeded pools of random grasps and wrench directions.
 //!
 //! `cargo bench -p grasp-solvers --bench kernels` (add `-- --save-baseline NAME` to compare).
-//! Per-pivot cost is the slope between the `pivots/{10,20,40}` groups: a solve stopped after that
-//! many pivots (iteration limit) on the same queries.
+//! Per-pivot cost is the slope between the `ray_shooting_pivots/{10,20,40}` benchmarks: a solve
+//! stopped after that many simplex pivots (iteration limit, Newton polish off) on the same queries.
 
 use std::hint::black_box;
 
@@ -81,6 +81,8 @@ fn ray_shooting_pivots(c: &mut Criterion) {
             let mut rs = RayShooting::new(RayShootingSettings {
                 tolerance: 1e-14,
                 max_iterations: pivots,
+                // Pivots only: the Newton polish would finish these solves early.
+                newton_gap: 0.0,
                 ..Default::default()
             })
             .prepare(&grasp, magnitude)
