@@ -172,10 +172,26 @@ pub(super) fn polish(
     let (mut calls, mut steps, mut halvings) = (0, 0, 0);
     let mut accepted: Option<Accepted> = None;
     let mut best: Option<(Wrench, f64, f64)> = None;
+    // A contact guessed at the maximum that turns out inactive is below it: it is moved to a
+    // partial group of its own and the iteration restarts (at most twice).
+    let mut moved = 0;
     let converged = loop {
         calls += 1;
-        let Some(kkt) = evaluate(set, d, &u, &mu, &target, groups, ws) else {
-            break false;
+        let kkt = match evaluate(set, d, &u, &mu, &target, groups, ws) {
+            Ok(kkt) => kkt,
+            Err(Some(i)) if !sum && moved < 2 && groups < 6 => {
+                moved += 1;
+                ws.group[i] = groups;
+                mu[groups] = 0.5 * carried[i];
+                target[groups] = 0.0;
+                groups += 1;
+                u = *u0;
+                mu[0] = upper;
+                accepted = None;
+                halvings = 0;
+                continue;
+            }
+            Err(_) => break false,
         };
         if best.is_none_or(|b| kkt.merit > b.1) {
             best = Some((u, kkt.merit, kkt.support));
@@ -248,8 +264,8 @@ pub(super) fn polish(
     Some(out)
 }
 
-/// The KKT residual and Jacobian at u, and the maximizers in `ws`. `None` at a kink, or when an
-/// active contact of a sum magnitude has gone inactive.
+/// The KKT residual and Jacobian at u, and the maximizers in `ws`. An error at a kink or when an
+/// active contact has gone inactive; for a full contact of a max magnitude, it names the contact.
 fn evaluate(
     set: &WrenchSet,
     d: &Wrench,
@@ -258,7 +274,7 @@ fn evaluate(
     target: &[f64; 6],
     groups: usize,
     ws: &mut Workspace,
-) -> Option<Kkt> {
+) -> Result<Kkt, Option<usize>> {
     let sum = set.magnitude().is_sum();
     let normal = set.magnitude().is_normal();
     let mut kkt = Kkt {
@@ -295,7 +311,12 @@ fn evaluate(
                 region,
                 z,
             } => (h, f, alpha, region, z),
-            _ => return None,
+            // A full contact of a max magnitude gone inactive (or onto its boundary) is named,
+            // so that the caller can treat it as partial.
+            CurvatureForm::Inactive | CurvatureForm::Kink if !sum && !partial => {
+                return Err(Some(i));
+            }
+            _ => return Err(None),
         };
         // The certificate needs the true h_{K_i}: off its own region the rim piece of a partial
         // contact can be below it (inside the cone, for 3b).
@@ -322,10 +343,10 @@ fn evaluate(
     }
     kkt.residual = kkt.r1.norm() / d.norm() + kkt.r2.rows(0, groups).amax();
     if !(kkt.residual.is_finite() && kkt.support > 0.0) {
-        return None;
+        return Err(None);
     }
     kkt.merit = u.dot(d) / kkt.support;
-    Some(kkt)
+    Ok(kkt)
 }
 
 /// One Newton step by the Schur complement of `A' = A + GGᵀ`. Adding `G` times the second block

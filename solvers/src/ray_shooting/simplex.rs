@@ -582,7 +582,7 @@ impl Simplex {
                 }
             }
             // Close enough for Newton: polish the dual (and with it the forces); twice at most,
-            // the second time from a basis a hundred times closer.
+            // the second time from a basis ten times closer.
             // (Only for tolerances well below the trigger: a loose one is a few pivots away.)
             if let Some(up) = upper
                 && settings.tolerance < 0.01 * settings.newton_gap
@@ -590,7 +590,7 @@ impl Simplex {
                 && self.newton_attempts < 2
                 && up
                     <= self.lower
-                        * (1.0 + settings.newton_gap * 0.01f64.powi(self.newton_attempts as i32))
+                        * (1.0 + settings.newton_gap * 0.1f64.powi(self.newton_attempts as i32))
                 && let Some(sigma) = self.try_polish(set, settings, d)
             {
                 self.record(trace, Some(sigma));
