@@ -436,3 +436,51 @@ fn iteration_limit_reports_bounds_so_far() {
         .is_err()
     );
 }
+
+#[test]
+fn newton_polish_makes_answers_exact_and_cold_solves_shorter() {
+    // With the polish, most cold solves end on the KKT point itself: a certified gap at rounding
+    // level, in fewer iterations than the simplex alone needs for the requested 1e-9.
+    let grasps = GraspSampler::default().sample_many(41, 4).unwrap();
+    for magnitude in Magnitude::ALL {
+        let (mut exact, mut total) = (0, 0);
+        let (mut with, mut without) = (vec![], vec![]);
+        for s in &grasps {
+            let mut polished = ray_shooting(1e-9).prepare(&s.grasp, magnitude).unwrap();
+            let mut plain = RayShooting::new(RayShootingSettings {
+                tolerance: 1e-9,
+                newton_gap: 0.0,
+                ..Default::default()
+            })
+            .prepare(&s.grasp, magnitude)
+            .unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            for d in wrench_directions(&s.grasp, 25, &mut rng) {
+                let a = polished.solve(&d).unwrap();
+                let b = plain.solve(&d).unwrap();
+                assert_eq!(a.status, Status::Solved);
+                assert_eq!(b.status, Status::Solved);
+                let gap = a.upper_bound.unwrap() / a.lower_bound.unwrap() - 1.0;
+                exact += usize::from(gap <= 1e-12);
+                total += 1;
+                with.push(a.iterations);
+                without.push(b.iterations);
+                // Both certified within 1e-9 of the same σ*.
+                let diff = (a.sigma.unwrap() - b.sigma.unwrap()).abs() / b.sigma.unwrap();
+                assert!(diff <= 2e-9, "{magnitude}: {diff}");
+            }
+        }
+        with.sort();
+        without.sort();
+        let (mw, mo) = (with[with.len() / 2], without[without.len() / 2]);
+        eprintln!("{magnitude}: {exact}/{total} exact; median iterations {mw} with, {mo} without");
+        assert!(
+            2 * exact > total,
+            "{magnitude}: only {exact}/{total} polished to rounding"
+        );
+        assert!(
+            mw < mo,
+            "{magnitude}: {mw} iterations with the polish, {mo} without"
+        );
+    }
+}
