@@ -112,14 +112,13 @@ use std::f64::consts::PI;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Vector4;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{ScaledContact, SupportOracle, WrenchSet};
+use crate::socp::{check_clarabel_settings, clarabel_settings};
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -164,35 +163,11 @@ impl LpSettings {
                 self.generators
             )));
         }
-        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(SolverError::InvalidSettings(format!(
-                "lp tolerance must be in (0, 1), got {}",
-                self.tolerance
-            )));
-        }
-        if self.max_iterations == 0 {
-            return Err(SolverError::InvalidSettings(
-                "lp max_iterations must be positive".into(),
-            ));
-        }
-        Ok(())
+        check_clarabel_settings("lp", self.tolerance, self.max_iterations)
     }
 
     fn clarabel(&self) -> DefaultSettings<f64> {
-        let tol = self.tolerance;
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .max_iter(self.max_iterations)
-            .tol_gap_abs(tol)
-            .tol_gap_rel(tol)
-            .tol_feas(tol)
-            .tol_infeas_abs(tol.max(1e-8))
-            .tol_infeas_rel(tol.max(1e-8))
-            .iterative_refinement_reltol(1e-15)
-            .iterative_refinement_abstol(1e-15)
-            .build()
-            .expect("validated settings")
+        clarabel_settings(self.tolerance, self.max_iterations)
     }
 }
 

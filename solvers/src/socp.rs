@@ -72,40 +72,55 @@ impl SocpSettings {
 
     /// Checks the ranges.
     pub fn validate(&self) -> Result<(), SolverError> {
-        if !(self.tolerance > 0.0 && self.tolerance < 1.0) {
-            return Err(SolverError::InvalidSettings(format!(
-                "socp tolerance must be in (0, 1), got {}",
-                self.tolerance
-            )));
-        }
-        if self.max_iterations == 0 {
-            return Err(SolverError::InvalidSettings(
-                "socp max_iterations must be positive".into(),
-            ));
-        }
-        Ok(())
+        check_clarabel_settings("socp", self.tolerance, self.max_iterations)
     }
 
     fn clarabel(&self) -> DefaultSettings<f64> {
-        let tol = self.tolerance;
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .max_iter(self.max_iterations)
-            .tol_gap_abs(tol)
-            .tol_gap_rel(tol)
-            .tol_feas(tol)
-            // Infeasibility tolerances stay looser than the optimality ones: a wrench is only
-            // called infeasible on a clear certificate, which we then check with the oracle.
-            .tol_infeas_abs(tol.max(1e-8))
-            .tol_infeas_rel(tol.max(1e-8))
-            // Refine the KKT solves well below the tolerance: at tolerances under 1e-8 the default
-            // refinement (1e-13 relative) leaves cone violations of several times the tolerance.
-            .iterative_refinement_reltol(1e-15)
-            .iterative_refinement_abstol(1e-15)
-            .build()
-            .expect("validated settings")
+        clarabel_settings(self.tolerance, self.max_iterations)
     }
+}
+
+/// Range checks shared by every clarabel-backed solver (`name` goes into the message).
+pub(crate) fn check_clarabel_settings(
+    name: &str,
+    tolerance: f64,
+    max_iterations: u32,
+) -> Result<(), SolverError> {
+    if !(tolerance > 0.0 && tolerance < 1.0) {
+        return Err(SolverError::InvalidSettings(format!(
+            "{name} tolerance must be in (0, 1), got {tolerance}"
+        )));
+    }
+    if max_iterations == 0 {
+        return Err(SolverError::InvalidSettings(format!(
+            "{name} max_iterations must be positive"
+        )));
+    }
+    Ok(())
+}
+
+/// clarabel's settings for a validated tolerance and iteration limit, shared by the SOCP and the
+/// LPs: quiet, presolve off (so that `update_b` / `update_q` may re-solve new data), gap and
+/// feasibility tolerances at `tolerance`.
+pub(crate) fn clarabel_settings(tolerance: f64, max_iterations: u32) -> DefaultSettings<f64> {
+    let tol = tolerance;
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .max_iter(max_iterations)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
+        // Infeasibility tolerances stay looser than the optimality ones: a wrench is only
+        // called infeasible on a clear certificate, which we then check with the oracle.
+        .tol_infeas_abs(tol.max(1e-8))
+        .tol_infeas_rel(tol.max(1e-8))
+        // Refine the KKT solves well below the tolerance: at tolerances under 1e-8 the default
+        // refinement (1e-13 relative) leaves cone violations of several times the tolerance.
+        .iterative_refinement_reltol(1e-15)
+        .iterative_refinement_abstol(1e-15)
+        .build()
+        .expect("validated settings")
 }
 
 /// The SOCP solver (clarabel).
