@@ -353,10 +353,11 @@ impl RayShootingPrepared {
             out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
             out.lower_bound = None;
         } else if s.polished || s.holds_real_solution() {
-            let forces = if s.polished {
-                s.polished_forces().to_vec()
+            // The polished forces are read in place; only the basis' need assembling.
+            let forces: std::borrow::Cow<[[f64; 4]]> = if s.polished {
+                std::borrow::Cow::Borrowed(s.polished_forces())
             } else {
-                s.assemble_forces()
+                std::borrow::Cow::Owned(s.assemble_forces())
             };
             let sigma = self.set.sigma(&forces);
             out.sigma = Some(sigma);
