@@ -927,13 +927,16 @@ impl HierarchyPrepared {
                 &r.roles,
                 start_point.upper,
                 NEWTON_STEPS,
+                &newton::Stop::certifying(tolerance, lower, 0.5 * query::RESIDUAL),
                 &mut r.newton,
             ) {
                 out.iterations += p.steps;
                 out.oracle_calls += p.steps + 1;
                 lower = lower.max(p.lower);
+                // The polished forces are checked as the facet's are: balanced, in the cones.
                 if let Some(sigma) = p.sigma
                     && sigma <= lower * (1.0 + tolerance)
+                    && h.checked_sigma(&d6, r.newton.forces()).is_some()
                 {
                     self.counters.newton += 1;
                     out.sigma = Some(sigma);

@@ -41,7 +41,7 @@ pub const SCAN_BLOCK: usize = 8;
 pub const PLATEAU_STEPS: u32 = 64;
 
 /// Relative equilibrium residual `‖Σ G_i f_i − d‖/‖d‖` an answer must pass.
-const RESIDUAL: f64 = 1e-10;
+pub(super) const RESIDUAL: f64 = 1e-10;
 
 /// Cone violation (relative to σ) an answer must pass; vertex forces are maximizers on the cones'
 /// boundaries, inside them up to rounding.
@@ -437,7 +437,7 @@ impl Hierarchy {
     }
 
     /// σ of `forces` when they balance `d` to [`RESIDUAL`] inside every cone (to [`CONE`]).
-    fn checked_sigma(&self, d: &[f64; 6], forces: &[[f64; 4]]) -> Option<f64> {
+    pub(super) fn checked_sigma(&self, d: &[f64; 6], forces: &[[f64; 4]]) -> Option<f64> {
         let set = &self.set;
         let mut resultant = nalgebra::Vector6::zeros();
         for (c, f) in set.contacts().iter().zip(forces) {

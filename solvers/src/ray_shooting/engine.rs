@@ -649,6 +649,7 @@ impl Workspace {
             &self.roles,
             upper,
             settings.newton_steps,
+            &newton::Stop::certifying(settings.tolerance, self.lower, 0.5 * ANSWER_RESIDUAL),
             &mut self.newton,
         )?;
         self.iterations += p.steps;

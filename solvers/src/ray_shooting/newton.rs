@@ -136,6 +136,46 @@ impl Workspace {
     }
 }
 
+/// When a polish may stop: as soon as the forces of an iterate — its multipliers times its
+/// maximizers — balance `d` to `residual` (relative to `‖d‖`) and their σ is within `gap` of the
+/// best certified lower bound (the polish's own, or `lower`, one the caller already holds). The
+/// KKT residual need not reach rounding level: those forces are the answer, certified by what
+/// the caller checks of them. [`Stop::AT_ROUNDING`] asks for the KKT system solved to rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stop {
+    /// Certified relative gap `σ(f)/lower − 1` that suffices.
+    pub gap: f64,
+    /// Relative equilibrium residual `‖Σ_i G_i f_i − d‖/‖d‖` the forces must meet.
+    pub residual: f64,
+    /// A certified lower bound on σ*(d) the caller holds (0 when none).
+    pub lower: f64,
+}
+
+/// Relative equilibrium residual, per unit of requested gap, at which [`Stop::certifying`] lets
+/// a polish stop. Forces that balance `d + r` bound σ*(d + r), not σ*(d): their σ can fall below
+/// σ*(d) by about `σ*·‖r‖/‖d‖`, so the residual is kept four orders of magnitude below the gap it
+/// is to certify.
+pub const RESIDUAL_PER_GAP: f64 = 1e-4;
+
+impl Stop {
+    /// No early stop: the KKT residual to rounding level (`10⁻¹⁴`).
+    pub const AT_ROUNDING: Stop = Stop {
+        gap: 0.0,
+        residual: 0.0,
+        lower: 0.0,
+    };
+
+    /// Stop once the forces certify `gap` against the best of the polish's lower bounds and
+    /// `lower`, balanced to [`RESIDUAL_PER_GAP`] times the gap and at most to `residual`.
+    pub fn certifying(gap: f64, lower: f64, residual: f64) -> Stop {
+        Stop {
+            gap,
+            residual: (RESIDUAL_PER_GAP * gap).min(residual),
+            lower,
+        }
+    }
+}
+
 /// The outcome of a polish.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Polished {
@@ -160,24 +200,45 @@ struct Accepted {
     dmu: Vector6<f64>,
 }
 
-/// The KKT residual and Jacobian at one dual point.
+/// The KKT residual and Jacobian at one dual point (filled in place by [`evaluate`]).
 struct Kkt {
+    /// `A = Σ_k μ_k Σ_{i∈k} ∇²h_i(u)` (symmetric).
     a: Matrix6<f64>,
-    g: Matrix6<f64>,
-    r1: Vector6<f64>,
-    r2: Vector6<f64>,
+    /// The columns `g_k = Σ_{i∈k} ∇h_i(u)` of `G`, one per group.
+    g: [[f64; 6]; 6],
+    r1: [f64; 6],
+    r2: [f64; 6],
     /// `h_W(u)` over every contact.
     support: f64,
     /// `uᵀd / h_W(u)`.
     merit: f64,
+    /// `‖r1‖/‖d‖`.
+    balance: f64,
     /// `‖r1‖/‖d‖ + max |r2|`.
     residual: f64,
 }
 
+impl Kkt {
+    fn new() -> Kkt {
+        Kkt {
+            a: Matrix6::zeros(),
+            g: [[0.0; 6]; 6],
+            r1: [0.0; 6],
+            r2: [0.0; 6],
+            support: 0.0,
+            merit: 0.0,
+            balance: 0.0,
+            residual: 0.0,
+        }
+    }
+}
+
 /// Runs at most `max_steps` Newton steps on the dual KKT system of `d` (scaled coordinates), from
 /// the dual direction `u0` and the active structure `roles` (one per contact), with σ `sigma` as
-/// the initial shared multiplier of the max magnitudes. `None` when the oracle has no contact
+/// the initial shared multiplier of the max magnitudes, until the KKT residual is at rounding
+/// level or the forces of an iterate meet `stop`. `None` when the oracle has no contact
 /// structure or the roles name nothing. Every certificate comes from `oracle.support_value`.
+#[allow(clippy::too_many_arguments)]
 pub fn polish<O: SupportOracle + ?Sized>(
     oracle: &O,
     d: &Wrench,
@@ -185,6 +246,7 @@ pub fn polish<O: SupportOracle + ?Sized>(
     roles: &[ContactRole],
     sigma: f64,
     max_steps: usize,
+    stop: &Stop,
     ws: &mut Workspace,
 ) -> Option<Polished> {
     let set = oracle.as_wrench_set()?;
@@ -232,9 +294,10 @@ pub fn polish<O: SupportOracle + ?Sized>(
     // A contact guessed at the maximum that turns out inactive is below it: it is moved to a
     // partial group of its own and the iteration restarts (at most twice).
     let mut moved = 0;
+    let mut kkt = Kkt::new();
     let converged = loop {
-        let kkt = match evaluate(oracle, d, &u, &mu, &target, groups, ws) {
-            Ok(kkt) => kkt,
+        match evaluate(oracle, d, &u, &mu, &target, groups, ws, &mut kkt) {
+            Ok(()) => {}
             Err(Some(i)) if !sum && moved < 2 && groups < 6 => {
                 moved += 1;
                 ws.group[i] = groups;
@@ -248,9 +311,23 @@ pub fn polish<O: SupportOracle + ?Sized>(
                 continue;
             }
             Err(_) => break false,
-        };
+        }
         if best.is_none_or(|b| kkt.merit > b.1) {
             best = Some((u, kkt.merit, kkt.support));
+        }
+        if stop.residual > 0.0 && kkt.balance <= stop.residual && admissible(&mu, groups, sum) {
+            // This iterate's forces may already be the answer.
+            let lower = best.map_or(0.0, |b| b.1).max(stop.lower);
+            let sigma = assemble(set, &mu, ws);
+            if sigma <= lower * (1.0 + stop.gap) {
+                let (u_best, lower, support) = best?;
+                return Some(Polished {
+                    lower,
+                    dual: u_best / support,
+                    sigma: Some(sigma),
+                    steps,
+                });
+            }
         }
         if let Some(Accepted {
             u: u_prev,
@@ -303,24 +380,37 @@ pub fn polish<O: SupportOracle + ?Sized>(
         steps,
     };
     // Forces only from a converged evaluation at the current u (the maximizers in `ws` are its).
-    // Multipliers must be forces: non-negative, and below the maximum for the partial contacts.
-    let admissible = (0..groups).all(|k| mu[k] >= 0.0 && (sum || k == 0 || mu[k] <= mu[0]));
-    if converged && admissible {
-        for (i, slot) in ws.forces.iter_mut().enumerate() {
-            let weight = match ws.group[i] {
-                usize::MAX => 0.0,
-                k => mu[k],
-            };
-            let f = ws.maximizers[i];
-            *slot = [f[0] * weight, f[1] * weight, f[2] * weight, f[3] * weight];
-        }
-        out.sigma = Some(set.sigma(&ws.forces));
+    if converged && admissible(&mu, groups, sum) {
+        out.sigma = Some(assemble(set, &mu, ws));
     }
     Some(out)
 }
 
-/// The KKT residual and Jacobian at u, and the maximizers in `ws`. An error at a kink or when an
-/// active contact has gone inactive; for a full contact of a max magnitude, it names the contact.
+/// Multipliers that are forces: non-negative, and for the partial contacts of a max magnitude at
+/// most the maximum.
+#[inline]
+fn admissible(mu: &Vector6<f64>, groups: usize, sum: bool) -> bool {
+    (0..groups).all(|k| mu[k] >= 0.0 && (sum || k == 0 || mu[k] <= mu[0]))
+}
+
+/// The forces of the last evaluation, each contact's multiplier times its maximizer, into
+/// `ws.forces`; returns their σ.
+fn assemble(set: &crate::oracle::WrenchSet, mu: &Vector6<f64>, ws: &mut Workspace) -> f64 {
+    for (i, slot) in ws.forces.iter_mut().enumerate() {
+        let weight = match ws.group[i] {
+            usize::MAX => 0.0,
+            k => mu[k],
+        };
+        let f = ws.maximizers[i];
+        *slot = [f[0] * weight, f[1] * weight, f[2] * weight, f[3] * weight];
+    }
+    set.sigma(&ws.forces)
+}
+
+/// The KKT residual and Jacobian at u into `kkt`, and the maximizers in `ws`. An error at a kink
+/// or when an active contact has gone inactive; for a full contact of a max magnitude, it names
+/// the contact.
+#[allow(clippy::too_many_arguments)]
 fn evaluate<O: SupportOracle + ?Sized>(
     oracle: &O,
     d: &Wrench,
@@ -329,19 +419,15 @@ fn evaluate<O: SupportOracle + ?Sized>(
     target: &[f64; 6],
     groups: usize,
     ws: &mut Workspace,
-) -> Result<Kkt, Option<usize>> {
+    kkt: &mut Kkt,
+) -> Result<(), Option<usize>> {
     let set = oracle.as_wrench_set().ok_or(None)?;
     let sum = set.magnitude().is_sum();
     let normal = set.magnitude().is_normal();
-    let mut kkt = Kkt {
-        a: Matrix6::zeros(),
-        g: Matrix6::zeros(),
-        r1: -*d,
-        r2: Vector6::zeros(),
-        support: 0.0,
-        merit: 0.0,
-        residual: 0.0,
-    };
+    kkt.a = Matrix6::zeros();
+    kkt.g = [[0.0; 6]; 6];
+    kkt.r1 = std::array::from_fn(|r| -d[r]);
+    kkt.r2 = [0.0; 6];
     for (i, c) in set.contacts().iter().enumerate() {
         let group = ws.group[i];
         if group == usize::MAX {
@@ -369,12 +455,17 @@ fn evaluate<O: SupportOracle + ?Sized>(
             _ => return Err(None),
         };
         ws.maximizers[i] = f;
-        let g = c.map * Vector4::from(f);
-        kkt.r1 += g * mu[group];
+        // ∇h_i = G_i f, column by column of the contact map.
+        let m = &c.map;
+        let weight = mu[group];
+        let column = &mut kkt.g[group];
+        for r in 0..6 {
+            let g = (m[(r, 0)] * f[0] + m[(r, 1)] * f[1]) + (m[(r, 2)] * f[2] + m[(r, 3)] * f[3]);
+            column[r] += g;
+            kkt.r1[r] += weight * g;
+        }
         kkt.r2[group] += h;
-        let mut column = kkt.g.column_mut(group);
-        column += g;
-        c.add_wrench_curvature(alpha, region, &z, mu[group], &mut kkt.a);
+        c.add_wrench_curvature(alpha, region, &z, weight, &mut kkt.a);
     }
     for k in 0..groups {
         kkt.r2[k] -= target[k];
@@ -382,57 +473,80 @@ fn evaluate<O: SupportOracle + ?Sized>(
     // The certificate comes from the oracle itself, never from the smooth pieces above (off its
     // own region the rim piece of a partial contact can be below the true h_i).
     kkt.support = oracle.support_value(u);
-    kkt.residual = kkt.r1.norm() / d.norm() + kkt.r2.rows(0, groups).amax();
+    kkt.balance = norm6(&kkt.r1) / d.norm();
+    kkt.residual = kkt.balance
+        + kkt.r2[..groups]
+            .iter()
+            .fold(0.0, |a: f64, x| a.max(x.abs()));
     if !(kkt.residual.is_finite() && kkt.support > 0.0) {
         return Err(None);
     }
     kkt.merit = u.dot(d) / kkt.support;
-    Ok(kkt)
+    Ok(())
+}
+
+#[inline]
+fn dot6(a: &[f64; 6], b: &[f64; 6]) -> f64 {
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+}
+
+#[inline]
+fn norm6(a: &[f64; 6]) -> f64 {
+    dot6(a, a).sqrt()
 }
 
 /// One Newton step by the Schur complement of `A' = A + GGᵀ`. Adding `G` times the second block
-/// row (`Gᵀδu = −r2`) to the first gives `A' δu + G δμ = −r1 − G r2`; then
-/// `(Gᵀ A'⁻¹ G) δμ = Gᵀ A'⁻¹ (−r1 − G r2) + r2` and `δu = A'⁻¹ (−r1 − G r2 − G δμ)`. Both
-/// Cholesky factorizations fail, and so does the step, when the optimum is degenerate.
+/// row (`Gᵀδu = −r2`) to the first gives `A' δu + G δμ = −r1 − G r2 = b`; with `A' = LLᵀ`,
+/// `W = L⁻¹G` and `y = L⁻¹b`, the multipliers solve `(WᵀW) δμ = Wᵀy + r2` and
+/// `δu = L⁻ᵀ(y − W δμ)`: one 6×6 Cholesky factorization, forward substitutions for `b` and the
+/// columns of `G`, one back substitution. Either factorization fails, and so does the step, when
+/// the optimum is degenerate.
 fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
     // Only the first `groups` columns of G are in use.
-    let mut a = kkt.a;
-    for k in 0..groups {
-        let g = kkt.g.column(k);
-        a.ger(1.0, &g, &g, 1.0);
+    let g = &kkt.g;
+    let mut a = [[0.0; 6]; 6];
+    for i in 0..6 {
+        for j in 0..=i {
+            a[i][j] = kkt.a[(i, j)];
+        }
     }
-    let chol = Cholesky6::new(&a, 6)?;
-    let mut b1: [f64; 6] = (-kkt.r1).into();
-    for k in 0..groups {
+    for gk in &g[..groups] {
+        for i in 0..6 {
+            for j in 0..=i {
+                a[i][j] += gk[i] * gk[j];
+            }
+        }
+    }
+    let l = Cholesky6::factor(&a)?;
+    let mut y: [f64; 6] = std::array::from_fn(|r| -kkt.r1[r]);
+    for (gk, r2) in g[..groups].iter().zip(&kkt.r2) {
         for r in 0..6 {
-            b1[r] -= kkt.g[(r, k)] * kkt.r2[k];
+            y[r] -= gk[r] * r2;
         }
     }
-    let mut ainv_b1 = b1;
-    chol.solve(&mut ainv_b1);
-    let mut ainv_g = [[0.0; 6]; 6];
-    for (k, col) in ainv_g.iter_mut().enumerate().take(groups) {
-        *col = std::array::from_fn(|r| kkt.g[(r, k)]);
-        chol.solve(col);
+    l.forward(&mut y);
+    let mut w = [[0.0; 6]; 6];
+    for (wk, gk) in w.iter_mut().zip(&g[..groups]) {
+        *wk = *gk;
+        l.forward(wk);
     }
-    // The Schur complement Gᵀ A'⁻¹ G over the multipliers in use.
-    let mut schur = Matrix6::zeros();
-    let mut rhs = [0.0; 6];
+    // The Schur complement WᵀW = Gᵀ A'⁻¹ G over the multipliers in use.
+    let mut schur = [[0.0; 6]; 6];
+    let mut dmu = [0.0; 6];
     for k in 0..groups {
-        let gk = kkt.g.column(k);
-        for l in 0..groups {
-            schur[(k, l)] = (0..6).map(|r| gk[r] * ainv_g[l][r]).sum::<f64>();
+        for j in 0..=k {
+            schur[k][j] = dot6(&w[k], &w[j]);
         }
-        rhs[k] = (0..6).map(|r| gk[r] * ainv_b1[r]).sum::<f64>() + kkt.r2[k];
+        dmu[k] = dot6(&w[k], &y) + kkt.r2[k];
     }
-    let mut dmu = rhs;
-    Cholesky6::new(&schur, groups)?.solve(&mut dmu);
-    let mut du = ainv_b1;
-    for k in 0..groups {
+    Cholesky6::factor_leading(&schur, groups)?.solve_leading(&mut dmu, groups);
+    let mut du = y;
+    for (wk, dm) in w[..groups].iter().zip(&dmu) {
         for r in 0..6 {
-            du[r] -= ainv_g[k][r] * dmu[k];
+            du[r] -= wk[r] * dm;
         }
     }
+    l.backward(&mut du);
     let (du, dmu) = (Wrench::from(du), Vector6::from(dmu));
     if du.iter().chain(dmu.iter()).all(|x| x.is_finite()) {
         Some((du, dmu))
@@ -600,23 +714,48 @@ pub fn certify_infeasible<O: SupportOracle + ?Sized>(
     None
 }
 
-/// The Cholesky factor `L` (`A = LLᵀ`) of the leading `n × n` block of a symmetric 6×6 matrix,
-/// written out for these sizes: the Newton step factors two small matrices per iteration, and
-/// nalgebra's generic decomposition spends most of a step's time on them.
+/// The Cholesky factor `L` (`A = LLᵀ`) of a symmetric matrix of at most 6×6, given by its lower
+/// triangle, written out for these sizes: the Newton step factors two small matrices per
+/// iteration, and generic decompositions spend most of a step's time on loop control. The full
+/// 6×6 case has constant bounds throughout, so it unrolls.
 struct Cholesky6 {
     /// Row-major lower triangle, with the reciprocals of its diagonal on the diagonal (the
     /// solves multiply instead of dividing).
     l: [[f64; 6]; 6],
-    n: usize,
 }
 
 impl Cholesky6 {
-    /// `None` unless the block is (numerically) positive definite.
+    /// `None` unless the 6×6 matrix (lower triangle `a[i][j]`, `j ≤ i`) is positive definite.
     #[inline]
-    fn new(a: &Matrix6<f64>, n: usize) -> Option<Cholesky6> {
+    fn factor(a: &[[f64; 6]; 6]) -> Option<Cholesky6> {
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let inv = 1.0 / d.sqrt();
+            l[j][j] = inv;
+            for i in j + 1..6 {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        Some(Cholesky6 { l })
+    }
+
+    /// As [`Cholesky6::factor`], for the leading `n × n` block.
+    #[inline]
+    fn factor_leading(a: &[[f64; 6]; 6], n: usize) -> Option<Cholesky6> {
         let mut l = [[0.0; 6]; 6];
         for j in 0..n {
-            let mut d = a[(j, j)];
+            let mut d = a[j][j];
             for k in 0..j {
                 d -= l[j][k] * l[j][k];
             }
@@ -626,20 +765,46 @@ impl Cholesky6 {
             let inv = 1.0 / d.sqrt();
             l[j][j] = inv;
             for i in j + 1..n {
-                let mut s = a[(i, j)];
+                let mut s = a[i][j];
                 for k in 0..j {
                     s -= l[i][k] * l[j][k];
                 }
                 l[i][j] = s * inv;
             }
         }
-        Some(Cholesky6 { l, n })
+        Some(Cholesky6 { l })
     }
 
-    /// `b ← A⁻¹ b` on the first `n` entries.
+    /// `b ← L⁻¹ b`.
     #[inline]
-    fn solve(&self, b: &mut [f64; 6]) {
-        let (l, n) = (&self.l, self.n);
+    fn forward(&self, b: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+    }
+
+    /// `b ← L⁻ᵀ b`.
+    #[inline]
+    fn backward(&self, b: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in (0..6).rev() {
+            let mut s = b[i];
+            for k in i + 1..6 {
+                s -= l[k][i] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+    }
+
+    /// `b ← A⁻¹ b` on the first `n` entries, for a factor of the leading `n × n` block.
+    #[inline]
+    fn solve_leading(&self, b: &mut [f64; 6], n: usize) {
+        let l = &self.l;
         for i in 0..n {
             let mut s = b[i];
             for k in 0..i {
@@ -661,6 +826,10 @@ impl Cholesky6 {
 mod cholesky_tests {
     use super::*;
 
+    fn lower(a: &Matrix6<f64>) -> [[f64; 6]; 6] {
+        std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]))
+    }
+
     #[test]
     fn the_written_out_cholesky_solves_like_nalgebras() {
         let m = Matrix6::from_fn(|r, c| {
@@ -669,7 +838,9 @@ mod cholesky_tests {
         let a = m * m.transpose();
         let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -1.0, 0.25);
         let mut x: [f64; 6] = b.into();
-        Cholesky6::new(&a, 6).unwrap().solve(&mut x);
+        let l = Cholesky6::factor(&lower(&a)).unwrap();
+        l.forward(&mut x);
+        l.backward(&mut x);
         let reference = a.cholesky().unwrap().solve(&b);
         for k in 0..6 {
             assert!((x[k] - reference[k]).abs() <= 1e-12 * reference.amax());
@@ -677,7 +848,9 @@ mod cholesky_tests {
         // A leading block, as the Schur complement of fewer multipliers uses it.
         let block = a.fixed_view::<3, 3>(0, 0).into_owned();
         let mut y = [1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
-        Cholesky6::new(&a, 3).unwrap().solve(&mut y);
+        Cholesky6::factor_leading(&lower(&a), 3)
+            .unwrap()
+            .solve_leading(&mut y, 3);
         let reference = block
             .cholesky()
             .unwrap()
@@ -688,6 +861,59 @@ mod cholesky_tests {
         // Not positive definite: refused, as nalgebra refuses it.
         let mut bad = a;
         bad[(2, 2)] = -1.0;
-        assert!(Cholesky6::new(&bad, 6).is_none());
+        assert!(Cholesky6::factor(&lower(&bad)).is_none());
+        assert!(Cholesky6::factor_leading(&lower(&bad), 3).is_none());
+    }
+
+    /// The Schur-complement step solves the full saddle-point system `[A G; Gᵀ 0]`, with `A`
+    /// singular along a direction (as homogeneity makes it), for every number of groups.
+    #[test]
+    fn the_newton_step_solves_the_kkt_system() {
+        let m = Matrix6::from_fn(|r, c| ((r * 5 + c * 7) % 9) as f64 * 0.3 - 1.1);
+        // A positive semidefinite A with a null direction n.
+        let n = Vector6::new(0.3, -0.2, 0.5, 0.1, 0.7, -0.4).normalize();
+        let p = Matrix6::identity() - n * n.transpose();
+        let a = p * (m * m.transpose() + Matrix6::identity()) * p;
+        for groups in 1..=6 {
+            let mut kkt = Kkt::new();
+            kkt.a = a;
+            for k in 0..groups {
+                kkt.g[k] = std::array::from_fn(|r| {
+                    ((r * 3 + k * 11) % 7) as f64 * 0.25 - 0.6 + if r == k { 1.0 } else { 0.0 }
+                });
+            }
+            kkt.r1 = [0.1, -0.3, 0.2, 0.05, -0.15, 0.4];
+            kkt.r2 = [0.02, -0.01, 0.03, -0.04, 0.05, 0.01];
+            let (du, dmu) = newton_step(&kkt, groups).expect("a nondegenerate system");
+            let size = 6 + groups;
+            let mut full = nalgebra::DMatrix::zeros(size, size);
+            let mut rhs = nalgebra::DVector::zeros(size);
+            for i in 0..6 {
+                for j in 0..6 {
+                    full[(i, j)] = a[(i, j)];
+                }
+                rhs[i] = -kkt.r1[i];
+            }
+            for k in 0..groups {
+                for i in 0..6 {
+                    full[(i, 6 + k)] = kkt.g[k][i];
+                    full[(6 + k, i)] = kkt.g[k][i];
+                }
+                rhs[6 + k] = -kkt.r2[k];
+            }
+            let x = full.lu().solve(&rhs).expect("nonsingular");
+            for i in 0..6 {
+                assert!(
+                    (du[i] - x[i]).abs() <= 1e-10 * x.amax(),
+                    "{groups}: δu {du} vs {x}"
+                );
+            }
+            for k in 0..groups {
+                assert!(
+                    (dmu[k] - x[6 + k]).abs() <= 1e-10 * x.amax(),
+                    "{groups}: δμ"
+                );
+            }
+        }
     }
 }
