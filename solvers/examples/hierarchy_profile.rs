@@ -61,12 +61,14 @@ fn main() {
     let mut gaps = vec![];
     let mut facets = vec![];
     let mut build_ms = vec![];
+    let mut memory = vec![];
     let mut counters = grasp_solvers::hierarchy::QueryCounters::default();
     let mut worst_resid: f64 = 0.0;
     let (mut up_err, mut lo_err) = (vec![], vec![]);
     for s in &grasps {
         let h = Arc::new(build(&s.grasp, magnitude, &settings).expect("build"));
         build_ms.push(h.report().build_ms);
+        memory.push(h.report().memory_bytes as f64 / (1 << 20) as f64);
         facets.push(h.leaf_count() as f64);
         let mut rs = RayShooting::new(RayShootingSettings {
             tolerance,
@@ -161,6 +163,11 @@ fn main() {
     if only {
         return;
     }
+    println!(
+        "build max {:.1} ms, memory max {:.1} MiB",
+        build_ms.iter().copied().fold(0.0, f64::max),
+        memory.iter().copied().fold(0.0, f64::max)
+    );
     println!(
         "{magnitude} tol {tolerance:e} eps {:?}{}: facets {:.0}, build {:.1} ms (median)",
         epsilon,

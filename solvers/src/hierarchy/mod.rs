@@ -47,7 +47,7 @@ use crate::oracle::{SupportOracle, WrenchSet};
 use crate::random::unit_wrench;
 use crate::ray_shooting::RayShootingSettings;
 use crate::ray_shooting::engine::{self, Report, Start, Termination, Workspace};
-use crate::ray_shooting::newton::{self, ContactRole};
+use crate::ray_shooting::newton;
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -311,6 +311,9 @@ pub struct Hierarchy {
     /// contiguous table that stays in cache across queries.
     seeds: Vec<u32>,
     seed_normals: Vec<[f32; 6]>,
+    /// σ of the twelve axis points' answers (points `0..12`: `+e_k/σ` at `2k`, `−e_k/σ` at
+    /// `2k + 1`), which cancel a refinement's residual.
+    axis_sigma: [f64; 12],
     report: BuildReport,
 }
 
@@ -415,6 +418,21 @@ impl Hierarchy {
                 ));
             }
         }
+        // The first twelve points are the cross-polytope's, on the axes (docs/method.md §7.6).
+        let mut axis_sigma = [0.0; 12];
+        for (j, sigma) in axis_sigma.iter_mut().enumerate() {
+            let (k, sign) = (j / 2, if j % 2 == 0 { 1.0 } else { -1.0 });
+            let on_axis = points.get(j).is_some_and(|p| {
+                p.iter()
+                    .enumerate()
+                    .all(|(i, x)| (i == k) == (*x != 0.0) && x.is_finite())
+                    && p[k] * sign > 0.0
+            });
+            if !on_axis {
+                return bad(format!("point {j} is not the axis point it should be"));
+            }
+            *sigma = sign / points[j][k];
+        }
         let mut leaf_normals = Vec::with_capacity(leaves.len());
         let mut leaf_walk = Vec::with_capacity(leaves.len());
         let mut leaf_vertices = Vec::with_capacity(leaves.len());
@@ -471,6 +489,7 @@ impl Hierarchy {
             leaf_gap,
             seeds: Vec::new(),
             seed_normals: Vec::new(),
+            axis_sigma,
             report,
         };
         hierarchy.seeds = hierarchy.seed_facets(settings.seeds);
@@ -554,6 +573,33 @@ impl Hierarchy {
             + self.leaf_gap.capacity() * 8
             + self.seeds.capacity() * 4
             + self.seed_normals.capacity() * size_of::<[f32; 6]>()
+    }
+
+    /// The answers for the twelve ±axis wrenches (the initial polytope's vertices), which cancel
+    /// the residual of refined forces.
+    pub fn axis_forces(&self) -> newton::AxisForces<'_> {
+        newton::AxisForces {
+            sigma: self.axis_sigma,
+            forces: &self.forces[..12 * self.set.contact_count()],
+        }
+    }
+
+    /// A leaf's vertices as the columns of `cols`, their forces (`m` per column) in `forces` and
+    /// the stored inverse of `cols` in `inverse`: a [`Start::Factored`] for the engine.
+    pub fn leaf_factored(
+        &self,
+        leaf: u32,
+        cols: &mut nalgebra::Matrix6<f64>,
+        forces: &mut [[f64; 4]],
+        inverse: &mut nalgebra::Matrix6<f64>,
+    ) {
+        let m = self.set.contact_count();
+        for (j, &v) in self.leaf_vertices[leaf as usize].iter().enumerate() {
+            let v = v as usize;
+            cols.set_column(j, &Wrench::from(self.points[v]));
+            forces[j * m..(j + 1) * m].copy_from_slice(&self.forces[v * m..(v + 1) * m]);
+        }
+        *inverse = nalgebra::Matrix6::from_row_slice(&self.leaf_inverse[leaf as usize]);
     }
 
     /// The six vertices of a leaf as support points with their forces (scaled), the state ray
@@ -674,10 +720,10 @@ pub struct QueryCounters {
 struct Refinement {
     settings: RayShootingSettings,
     engine: Workspace,
-    newton: newton::Workspace,
-    roles: Vec<ContactRole>,
-    carried: Vec<f64>,
-    points: Vec<SupportPoint>,
+    /// A leaf's vertices, their forces and its inverse, for [`Start::Factored`].
+    cols: nalgebra::Matrix6<f64>,
+    column_forces: Vec<[f64; 4]>,
+    inverse: nalgebra::Matrix6<f64>,
 }
 
 /// A grasp prepared with a hierarchy: the shared structure, a query workspace, the refinement's
@@ -692,16 +738,6 @@ pub struct HierarchyPrepared {
     counters: QueryCounters,
 }
 
-/// Newton steps of a refinement from a located facet.
-const NEWTON_STEPS: usize = 8;
-
-/// Pivots on a located facet's inverse before the refinement hands over to the engine.
-const FACET_PIVOTS: usize = 60;
-
-/// The certified gap the facet pivots reach before the Newton polish takes over (the engine's
-/// `newton_gap`: from there Newton converges in a few steps).
-const NEWTON_GAP: f64 = 3e-2;
-
 impl HierarchyPrepared {
     /// Queries `hierarchy` with `settings`' query part (tolerance, locator, trajectory mode,
     /// refinement pivot limit).
@@ -711,11 +747,19 @@ impl HierarchyPrepared {
     ) -> Result<HierarchyPrepared, SolverError> {
         settings.validate()?;
         let m = hierarchy.wrench_set().contact_count();
+        // The engine polishes (warm, from the facet) only below `newton_below`: above it, the
+        // few pivots to the tolerance cost less than Newton steps.
+        let defaults = RayShootingSettings::default();
         let refine = RayShootingSettings {
             tolerance: settings.tolerance,
             max_iterations: settings.max_iterations,
             newton_warm: true,
-            ..Default::default()
+            newton_gap: if settings.tolerance < settings.newton_below {
+                defaults.newton_gap
+            } else {
+                0.0
+            },
+            ..defaults
         };
         refine.validate()?;
         Ok(HierarchyPrepared {
@@ -723,10 +767,9 @@ impl HierarchyPrepared {
             refinement: Refinement {
                 settings: refine,
                 engine: Workspace::new(m),
-                newton: newton::Workspace::new(m),
-                roles: vec![ContactRole::Idle; m],
-                carried: vec![0.0; m],
-                points: (0..6).map(|_| SupportPoint::new(m)).collect(),
+                cols: nalgebra::Matrix6::zeros(),
+                column_forces: vec![[0.0; 4]; 6 * m],
+                inverse: nalgebra::Matrix6::zeros(),
             },
             hierarchy,
             settings,
@@ -862,107 +905,30 @@ impl HierarchyPrepared {
             out.set_time(start.elapsed());
             return Ok(());
         }
-        // Refine: simplex pivots from the facet on its stored inverse, to the tolerance when it
-        // is loose, else to the gap where Newton converges fast; then the Newton polish from the
-        // best dual point and the structure the pivots' forces name.
-        let mut lower = cert.lower;
-        let newton = tolerance < self.settings.newton_below;
-        let target = if newton {
-            NEWTON_GAP.max(tolerance)
-        } else {
-            tolerance
-        };
-        let mut dual = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
-        let mut start_point = cert;
-        if cert.gap > target {
-            let p = h.pivot(
-                &d6,
-                &loc,
-                &cert,
-                target,
-                self.settings.max_iterations.min(FACET_PIVOTS),
-                &mut self.workspace,
-            );
-            out.iterations += p.pivots;
-            out.oracle_calls += p.oracle_calls;
-            lower = lower.max(p.lower);
-            dual = p.dual;
-            match p.answer {
-                Some(a) if a.gap <= tolerance => {
-                    self.counters.pivots += 1;
-                    out.sigma = Some(a.upper);
-                    out.upper_bound = Some(a.upper);
-                    out.lower_bound = Some(a.lower);
-                    set.write_contact_forces(&self.workspace.forces, &mut out.contacts);
-                    out.set_time(start.elapsed());
-                    return Ok(());
-                }
-                Some(a) => start_point = a,
-                None => {}
-            }
-        }
-        if newton {
-            let r = &mut self.refinement;
-            let normal = set.magnitude().is_normal();
-            for ((w, f), c) in r
-                .carried
-                .iter_mut()
-                .zip(&self.workspace.forces)
-                .zip(set.contacts())
-            {
-                *w = c.magnitude(f, normal);
-            }
-            let gap = start_point.upper / lower - 1.0;
-            ContactRole::guess(
-                set.magnitude(),
-                &r.carried,
-                start_point.upper,
-                gap,
-                &mut r.roles,
-            );
-            if let Some(p) = newton::polish(
-                set,
-                &d,
-                &dual,
-                &r.roles,
-                start_point.upper,
-                NEWTON_STEPS,
-                &newton::Stop::certifying(tolerance, lower, 0.5 * query::RESIDUAL),
-                &mut r.newton,
-            ) {
-                out.iterations += p.steps;
-                out.oracle_calls += p.steps + 1;
-                lower = lower.max(p.lower);
-                // The polished forces are checked as the facet's are: balanced, in the cones.
-                if let Some(sigma) = p.sigma
-                    && sigma <= lower * (1.0 + tolerance)
-                    && h.checked_sigma(&d6, r.newton.forces()).is_some()
-                {
-                    self.counters.newton += 1;
-                    out.sigma = Some(sigma);
-                    out.upper_bound = Some(sigma);
-                    out.lower_bound = Some(lower.min(sigma));
-                    set.write_contact_forces(r.newton.forces(), &mut out.contacts);
-                    out.set_time(start.elapsed());
-                    return Ok(());
-                }
-            }
-        }
-        // Neither finished: the engine, warm from the facet's basis.
-        self.counters.engine += 1;
+        // Refine: the engine from the located facet, its basis and stored inverse, with the
+        // facet's certificate as the first lower bound (docs/method.md §7.6).
         let r = &mut self.refinement;
-        h.leaf_points(loc.leaf, &mut r.points);
-        let newton_iterations = out.iterations;
+        h.leaf_factored(loc.leaf, &mut r.cols, &mut r.column_forces, &mut r.inverse);
+        let lower = cert.lower;
         let report = engine::shoot(
             set,
             &d,
-            Start::Points(&r.points),
+            Start::Factored(engine::Factored {
+                points: &r.cols,
+                forces: &r.column_forces,
+                inverse: &r.inverse,
+                dual: Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support,
+            }),
             &r.settings,
             &mut r.engine,
             &mut (),
         )?;
+        if report.polished {
+            self.counters.newton += 1;
+        } else {
+            self.counters.pivots += 1;
+        }
         self.write_report(&report, out);
-        out.iterations += newton_iterations;
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
         {

@@ -21,7 +21,7 @@ use nalgebra::Vector4;
 
 use super::{Hierarchy, Locator};
 use crate::hull::{NONE, dot};
-use crate::oracle::{SupportOracle, SupportPoint};
+use crate::oracle::SupportOracle;
 use crate::verify::cone_violation;
 
 /// Weights down to `−WEIGHT · Σ|λ|` count as zero (they are clipped; the equilibrium check
@@ -80,9 +80,6 @@ pub struct Certified {
 pub struct QueryWorkspace {
     /// The assembled per-contact forces (scaled spin) of the last certified answer.
     pub forces: Vec<[f64; 4]>,
-    support: SupportPoint,
-    /// The pivoting basis of [`Hierarchy::pivot`]: its columns' forces, `m` per column.
-    column_forces: Vec<[f64; 4]>,
 }
 
 impl QueryWorkspace {
@@ -90,32 +87,9 @@ impl QueryWorkspace {
     pub fn new(contacts: usize) -> QueryWorkspace {
         QueryWorkspace {
             forces: vec![[0.0; 4]; contacts],
-            support: SupportPoint::new(contacts),
-            column_forces: vec![[0.0; 4]; 6 * contacts],
         }
     }
 }
-
-/// How [`Hierarchy::pivot`] ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pivoted {
-    /// The certified answer, when the tolerance was reached (forces in the workspace).
-    pub answer: Option<Certified>,
-    /// Pivots taken.
-    pub pivots: usize,
-    /// Oracle calls made.
-    pub oracle_calls: usize,
-    /// The best certified lower bound found (valid even without an answer).
-    pub lower: f64,
-    /// The dual point `u / h_W(u)` that certified it (the facet's own when no pivot improved it).
-    pub dual: nalgebra::Vector6<f64>,
-}
-
-/// Relative size of a pivot element the ratio test accepts.
-const PIVOT: f64 = 1e-11;
-
-/// Relative equilibrium residual of the updated weights beyond which the basis is refactorized.
-const DRIFT: f64 = 1e-12;
 
 impl Hierarchy {
     /// `V⁻¹d` for a leaf.
@@ -305,135 +279,6 @@ impl Hierarchy {
             plateau_steps: steps + more,
             scanned: true,
         })
-    }
-
-    /// Simplex pivots from a located leaf (docs/method.md §5's primal loop, started from the facet):
-    /// the leaf's stored inverse is the starting `B⁻¹`, its weights are feasible since its cone holds
-    /// `d`, so no factorization, phase one or dual pivots are needed — what makes this cheaper
-    /// than a general warm start. Each pivot prices the facet normal `u`, keeps the best lower
-    /// bound `uᵀd / h_W(u)`, and brings the support point in by the ratio test with an eta update
-    /// of `B⁻¹`. It stops when `Σ λ` is within `tolerance` of the lower bound, then assembles and
-    /// checks the forces as [`Hierarchy::certify`] does; without an answer (pivot limit, a
-    /// degenerate or drifting basis) the caller moves on to the general engine. `certified` is the
-    /// leaf's own certificate ([`Hierarchy::certify`]), the first lower bound.
-    pub fn pivot(
-        &self,
-        d: &[f64; 6],
-        location: &Location,
-        certified: &Certified,
-        tolerance: f64,
-        max_pivots: usize,
-        ws: &mut QueryWorkspace,
-    ) -> Pivoted {
-        let set = &self.set;
-        let m = set.contact_count();
-        let leaf = location.leaf as usize;
-        let inv = &self.leaf_inverse[leaf];
-        let mut binv = nalgebra::Matrix6::from_fn(|r, c| inv[6 * r + c]);
-        let mut cols = nalgebra::Matrix6::zeros();
-        for (j, &v) in self.leaf_vertices[leaf].iter().enumerate() {
-            let v = v as usize;
-            cols.set_column(j, &nalgebra::Vector6::from(self.points[v]));
-            ws.column_forces[j * m..(j + 1) * m].copy_from_slice(&self.forces[v * m..(v + 1) * m]);
-        }
-        let dv = nalgebra::Vector6::from(*d);
-        let mut lambda = nalgebra::Vector6::from(location.weights.map(|x| x.max(0.0)));
-        let mut u = nalgebra::Vector6::from(self.leaf_normals[leaf]);
-        let mut out = Pivoted {
-            answer: None,
-            pivots: 0,
-            oracle_calls: 0,
-            lower: certified.lower,
-            dual: u / certified.support,
-        };
-        loop {
-            set.support(&u, &mut ws.support);
-            out.oracle_calls += 1;
-            let h = ws.support.value;
-            let ud = u.dot(&dv);
-            if h > 0.0 && ud / h > out.lower {
-                out.lower = ud / h;
-                out.dual = u / h;
-            }
-            let upper: f64 = lambda.iter().map(|x| x.max(0.0)).sum();
-            if upper <= out.lower * (1.0 + tolerance) {
-                break;
-            }
-            let s = ws.support.wrench;
-            // Reduced cost 1 − uᵀs ≥ 0 for every point of W once h ≤ 1: nothing improves.
-            if out.pivots >= max_pivots || !(u.dot(&s) > 1.0 + 1e-3 * tolerance) {
-                return out;
-            }
-            let alpha = binv * s;
-            let alpha_min = PIVOT * alpha.amax();
-            let mut row = None;
-            let mut ratio = f64::INFINITY;
-            for j in 0..6 {
-                if alpha[j] > alpha_min {
-                    let t = lambda[j].max(0.0) / alpha[j];
-                    if t < ratio || (t == ratio && row.is_some_and(|r: usize| alpha[j] > alpha[r]))
-                    {
-                        ratio = t;
-                        row = Some(j);
-                    }
-                }
-            }
-            let Some(r) = row else {
-                return out;
-            };
-            cols.set_column(r, &s);
-            ws.column_forces[r * m..(r + 1) * m].copy_from_slice(&ws.support.forces);
-            let rho: nalgebra::Vector6<f64> = binv.row(r).transpose();
-            u += rho * ((1.0 - u.dot(&s)) / alpha[r]);
-            let mut shift = alpha;
-            shift[r] -= 1.0;
-            binv.ger(-1.0 / alpha[r], &shift, &rho, 1.0);
-            lambda = binv * dv;
-            out.pivots += 1;
-            if !((cols * lambda - dv).norm() <= DRIFT * dv.norm()) {
-                // Updates drifted (an ill-conditioned basis): refactorize once, else give up.
-                match cols.try_inverse() {
-                    Some(fresh) => {
-                        binv = fresh;
-                        lambda = binv * dv;
-                        u = binv.tr_mul(&nalgebra::Vector6::repeat(1.0));
-                        if !((cols * lambda - dv).norm() <= 1e3 * DRIFT * dv.norm()) {
-                            return out;
-                        }
-                    }
-                    None => return out,
-                }
-            }
-        }
-        // Assemble and check, as `certify` does for a leaf.
-        for f in ws.forces.iter_mut() {
-            *f = [0.0; 4];
-        }
-        for j in 0..6 {
-            let w = lambda[j];
-            if w <= 0.0 {
-                continue;
-            }
-            for (f, g) in ws
-                .forces
-                .iter_mut()
-                .zip(&ws.column_forces[j * m..(j + 1) * m])
-            {
-                for q in 0..4 {
-                    f[q] += w * g[q];
-                }
-            }
-        }
-        if let Some(upper) = self.checked_sigma(d, &ws.forces) {
-            let lower = out.lower.min(upper);
-            out.answer = Some(Certified {
-                upper,
-                lower,
-                gap: upper / lower - 1.0,
-                support: 1.0,
-            });
-        }
-        out
     }
 
     /// σ of `forces` when they balance `d` to [`RESIDUAL`] inside every cone (to [`CONE`]).

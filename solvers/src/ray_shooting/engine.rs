@@ -81,6 +81,10 @@ pub const DUAL_PIVOTS: usize = 16;
 /// Equilibrium residual, relative to `‖d‖`, that an answer's forces must meet (recomputed through
 /// the oracle from the forces themselves) before the engine reports bounds for them.
 pub const ANSWER_RESIDUAL: f64 = 1e-9;
+/// Cone violation, relative to σ, that an answer's forces must meet (recomputed through the
+/// oracle): combinations of support points' forces and multiples of maximizers lie in the cones
+/// up to rounding, whatever start produced them.
+pub const ANSWER_CONE: f64 = 1e-10;
 /// Attempts per solve at finishing an infeasibility certificate by Newton, and the Big-M gap
 /// `h − 1` below which the first is made (each further one waits for a gap ten times smaller).
 const CERTIFICATE_ATTEMPTS: usize = 4;
@@ -95,9 +99,31 @@ pub enum Start<'a> {
     Basis(&'a Basis),
     /// From six points of the set whose cone should hold the ray (checked like a basis).
     Points(&'a [SupportPoint]),
+    /// From six points of the set with the inverse of their matrix, as a caller that keeps them
+    /// factored has them (the polytope hierarchy's leaves): neither checked nor factorized on
+    /// entry, which is what makes this start cheap. Nothing is trusted for it: the answer's forces
+    /// are checked for equilibrium and the cones before they are reported, as for every start,
+    /// and a basis whose weights do not reproduce `d` is refactorized, or abandoned for a cold
+    /// start when singular.
+    Factored(Factored<'a>),
     /// From the basis the workspace's last solve ended on, with that solve's best dual point as
     /// the first lower bound; cold when there is none.
     Previous,
+}
+
+/// Six points of the set with their forces and the inverse of their matrix ([`Start::Factored`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Factored<'a> {
+    /// The points, one per column (scaled coordinates).
+    pub points: &'a Matrix6<f64>,
+    /// Their forces, `m` per point in column order.
+    pub forces: &'a [[f64; 4]],
+    /// The inverse of `points`.
+    pub inverse: &'a Matrix6<f64>,
+    /// A dual point with `h(π) = 1` that the caller holds for this wrench (the points' facet
+    /// normal scaled by its support value, say): the first lower bound `πᵀd` and the first centre
+    /// of the dual smoothing, in place of the workspace's previous one.
+    pub dual: Wrench,
 }
 
 /// How a solve ended.
@@ -423,6 +449,15 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
                     .map_err(|why| SolverError::InvalidWarmStart(format!("point {j}: {why}")))?;
             }
         }
+        Start::Factored(f) => {
+            if f.forces.len() != 6 * ws.m {
+                return Err(SolverError::InvalidWarmStart(format!(
+                    "a basis needs 6 × {} forces, got {}",
+                    ws.m,
+                    f.forces.len()
+                )));
+            }
+        }
         Start::Cold | Start::Previous => {}
     }
     let counted = Counted::new(oracle);
@@ -517,11 +552,18 @@ impl Workspace {
         self.certificate_attempts = 0;
         self.polished = false;
         let previous = matches!(start, Start::Previous) && self.previous_wrench.is_some();
-        self.warm = previous || matches!(start, Start::Basis(_) | Start::Points(_));
+        self.warm = previous
+            || matches!(
+                start,
+                Start::Basis(_) | Start::Points(_) | Start::Factored(_)
+            );
         // A dual point π with h(π) = 1 certifies σ*(d) ≥ πᵀd for every d. Warm starts keep the
         // previous query's best one: for a nearby wrench it is nearly tight at no oracle cost.
         // Cold starts use nothing from earlier queries.
         self.lower = 0.0;
+        if let Start::Factored(f) = start {
+            self.best_dual = f.dual;
+        }
         if self.warm {
             self.lower = self.best_dual.dot(d).max(0.0);
         } else {
@@ -549,6 +591,11 @@ impl Workspace {
                     self.forces[j * m..(j + 1) * m].copy_from_slice(&p.forces);
                 }
                 self.load_columns(d)
+            }
+            Start::Factored(f) => {
+                self.cols = *f.points;
+                self.forces.copy_from_slice(f.forces);
+                self.load_factored(f.inverse, d)
             }
         };
         if !warm_ok {
@@ -695,11 +742,13 @@ impl Workspace {
         }
     }
 
-    /// Whether the answer's forces balance `d` to [`ANSWER_RESIDUAL`], recomputed through the
-    /// oracle from the forces alone.
+    /// Whether the answer's forces balance `d` to [`ANSWER_RESIDUAL`] and lie in the cones to
+    /// [`ANSWER_CONE`] (relative to their σ), recomputed through the oracle from the forces alone.
     fn answer_is_balanced<O: SupportOracle + ?Sized>(&self, oracle: &O, d: &Wrench) -> bool {
-        let residual = (oracle.resultant(self.forces()) - d).norm();
+        let forces = self.forces();
+        let residual = (oracle.resultant(forces) - d).norm();
         residual <= ANSWER_RESIDUAL * d.norm()
+            && oracle.cone_violation(forces) <= ANSWER_CONE * oracle.sigma(forces)
     }
 
     /// Whether the basis' answer certifies the gap, judged on what will be reported: σ of the
@@ -756,6 +805,23 @@ impl Workspace {
     fn load_columns(&mut self, d: &Wrench) -> bool {
         self.artificial = [false; 6];
         self.cost = Vector6::repeat(1.0);
+        self.refresh(d)
+    }
+
+    /// Takes `cols` / `forces` as a basis of real points with the given inverse; when the weights
+    /// it gives do not reproduce `d` (a wrong or drifted inverse), refactorizes. False when `B` is
+    /// singular.
+    fn load_factored(&mut self, inverse: &Matrix6<f64>, d: &Wrench) -> bool {
+        self.artificial = [false; 6];
+        self.cost = Vector6::repeat(1.0);
+        self.binv = *inverse;
+        self.updates = 0;
+        self.lambda = self.binv * d;
+        self.u = self.binv.tr_mul(&self.cost);
+        let residual = (self.cols * self.lambda - d).norm();
+        if residual <= RESIDUAL_REFACTOR * d.norm() && self.lambda.iter().all(|x| x.is_finite()) {
+            return true;
+        }
         self.refresh(d)
     }
 

@@ -50,6 +50,10 @@ const CONVERGED: f64 = 1e-14;
 /// Relative KKT residual below which the polished forces are accepted as balanced.
 const ACCEPTED: f64 = 1e-12;
 
+/// Largest relative residual [`Stop::axes`] is asked to cancel (a larger one means forces far from
+/// balancing `d`, not worth patching).
+const CANCELLED: f64 = 0.1;
+
 /// Backtracking halvings of a Newton step before the polish gives up.
 const HALVINGS: i32 = 3;
 
@@ -141,14 +145,62 @@ impl Workspace {
 /// best certified lower bound (the polish's own, or `lower`, one the caller already holds). The
 /// KKT residual need not reach rounding level: those forces are the answer, certified by what
 /// the caller checks of them. [`Stop::AT_ROUNDING`] asks for the KKT system solved to rounding.
+///
+/// With `axes`, forces for the ±axis wrenches, a larger residual is cancelled instead: forces
+/// that balance `d + r` plus `|r_k|` times the answer for `−sign(r_k) e_k`, for each axis, balance
+/// `d` exactly and stay in the cones, at a σ cost of at most `Σ_k |r_k| σ*(−sign(r_k) e_k)`; the
+/// polish stops once the cancelled forces certify the gap, whatever the residual.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stop {
+pub struct Stop<'a> {
     /// Certified relative gap `σ(f)/lower − 1` that suffices.
     pub gap: f64,
     /// Relative equilibrium residual `‖Σ_i G_i f_i − d‖/‖d‖` the forces must meet.
     pub residual: f64,
     /// A certified lower bound on σ*(d) the caller holds (0 when none).
     pub lower: f64,
+    /// Answers for the twelve ±axis wrenches that cancel a residual.
+    pub axes: Option<AxisForces<'a>>,
+}
+
+/// Forces for the twelve ±axis wrenches of scaled coordinates: `forces[j·m..(j+1)·m]` produce
+/// `e_k / sigma[j]` for `j = 2k` and `−e_k / sigma[j]` for `j = 2k + 1`, lie in the cones and have
+/// σ ≤ 1, so `sigma[j]` is an upper bound on σ*(±e_k) (the hierarchy's axis points).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AxisForces<'a> {
+    /// σ of the answer for `+e_k` (entry `2k`) and `−e_k` (entry `2k + 1`).
+    pub sigma: [f64; 12],
+    /// The forces, `m` per wrench, scaled to unit σ.
+    pub forces: &'a [[f64; 4]],
+}
+
+impl AxisForces<'_> {
+    /// The σ cost of cancelling the residual `r = Σ_i G_i f_i − d`: `Σ_k |r_k| σ*(−sign(r_k) e_k)`.
+    #[inline]
+    pub fn cost(&self, r: &[f64; 6]) -> f64 {
+        (0..6)
+            .map(|k| {
+                let j = if r[k] > 0.0 { 2 * k + 1 } else { 2 * k };
+                r[k].abs() * self.sigma[j]
+            })
+            .sum()
+    }
+
+    /// Adds to `forces` (which balance `d + r`) the axis answers for `−r`.
+    pub fn cancel(&self, r: &[f64; 6], forces: &mut [[f64; 4]]) {
+        let m = forces.len();
+        for k in 0..6 {
+            if r[k] == 0.0 {
+                continue;
+            }
+            let j = if r[k] > 0.0 { 2 * k + 1 } else { 2 * k };
+            let weight = r[k].abs() * self.sigma[j];
+            for (f, a) in forces.iter_mut().zip(&self.forces[j * m..(j + 1) * m]) {
+                for q in 0..4 {
+                    f[q] += weight * a[q];
+                }
+            }
+        }
+    }
 }
 
 /// Relative equilibrium residual, per unit of requested gap, at which [`Stop::certifying`] lets
@@ -157,21 +209,23 @@ pub struct Stop {
 /// is to certify.
 pub const RESIDUAL_PER_GAP: f64 = 1e-4;
 
-impl Stop {
+impl Stop<'_> {
     /// No early stop: the KKT residual to rounding level (`10⁻¹⁴`).
-    pub const AT_ROUNDING: Stop = Stop {
+    pub const AT_ROUNDING: Stop<'static> = Stop {
         gap: 0.0,
         residual: 0.0,
         lower: 0.0,
+        axes: None,
     };
 
     /// Stop once the forces certify `gap` against the best of the polish's lower bounds and
     /// `lower`, balanced to [`RESIDUAL_PER_GAP`] times the gap and at most to `residual`.
-    pub fn certifying(gap: f64, lower: f64, residual: f64) -> Stop {
+    pub fn certifying(gap: f64, lower: f64, residual: f64) -> Stop<'static> {
         Stop {
             gap,
             residual: (RESIDUAL_PER_GAP * gap).min(residual),
             lower,
+            axes: None,
         }
     }
 }
@@ -315,11 +369,23 @@ pub fn polish<O: SupportOracle + ?Sized>(
         if best.is_none_or(|b| kkt.merit > b.1) {
             best = Some((u, kkt.merit, kkt.support));
         }
-        if stop.residual > 0.0 && kkt.balance <= stop.residual && admissible(&mu, groups, sum) {
-            // This iterate's forces may already be the answer.
+        if (stop.residual > 0.0 || stop.axes.is_some()) && admissible(&mu, groups, sum) {
+            // This iterate's forces may already be the answer: balanced to the residual, or
+            // once their residual is cancelled.
             let lower = best.map_or(0.0, |b| b.1).max(stop.lower);
-            let sigma = assemble(set, &mu, ws);
-            if sigma <= lower * (1.0 + stop.gap) {
+            let enough = lower * (1.0 + stop.gap);
+            let sigma = if kkt.balance <= stop.residual {
+                Some(assemble(set, &mu, ws))
+            } else if let Some(axes) = &stop.axes
+                && kkt.balance <= CANCELLED
+                && assemble(set, &mu, ws) + axes.cost(&kkt.r1) <= enough
+            {
+                axes.cancel(&kkt.r1, &mut ws.forces);
+                Some(set.sigma(&ws.forces))
+            } else {
+                None
+            };
+            if let Some(sigma) = sigma.filter(|&s| s <= enough) {
                 let (u_best, lower, support) = best?;
                 return Some(Polished {
                     lower,
