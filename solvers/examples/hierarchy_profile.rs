@@ -42,8 +42,12 @@ fn main() {
         .map(|s| s.parse().expect("epsilon"));
     let mode = args.next().unwrap_or_default();
     // `hot`: no SOCP between queries; `only`: the hierarchy alone, hot (for callgrind).
-    let hot = mode == "hot" || mode == "only";
-    let only = mode == "only";
+    let hot = mode == "hot" || mode == "only" || mode == "rs-only";
+    // `bench`: the references then the hierarchy, query by query, untimed (for callgrind's
+    // cache simulation of the benchmark's conditions).
+    let only = mode == "only" || mode == "rs-only" || mode == "bench" || mode == "rs-bench";
+    let with_reference = mode == "bench" || mode == "rs-bench";
+    let rs_only = mode == "rs-only" || mode == "rs-bench";
     let grasps = GraspSampler::default().sample_many(1, 20).expect("grasps");
     let mut wrench_rng = ChaCha8Rng::seed_from_u64(1u64.wrapping_add(0x9e37_79b9));
     let settings = HierarchySettings {
@@ -56,6 +60,7 @@ fn main() {
     let mut t_h = vec![];
     let mut t_locate = vec![];
     let mut t_certify = vec![];
+    let mut t_certify_only = vec![];
     let mut iters = vec![];
     let mut calls = vec![];
     let mut gaps = vec![];
@@ -105,7 +110,15 @@ fn main() {
         let mut hp = HierarchyPrepared::new(h.clone(), settings).expect("prepared");
         if only {
             for w in &wrenches {
-                hp.solve_into(w, &mut out).expect("hierarchy");
+                if with_reference {
+                    reference(w);
+                }
+                if rs_only {
+                    rs.solve_into(w, &mut out).expect("rs");
+                } else {
+                    hp.solve_into(w, &mut out).expect("hierarchy");
+                }
+                iters.push(out.iterations as f64);
             }
             continue;
         }
@@ -122,7 +135,10 @@ fn main() {
             let t = Instant::now();
             let loc = h.locate(&d, settings.locator, None);
             t_locate.push(t.elapsed().as_secs_f64() * 1e6);
-            std::hint::black_box(&loc);
+            let t = Instant::now();
+            let c = h.certify(&d, loc.as_ref().expect("located"), &mut qws);
+            t_certify_only.push(t.elapsed().as_secs_f64() * 1e6);
+            std::hint::black_box(&c);
         }
         for w in &wrenches {
             reference(w);
@@ -161,6 +177,7 @@ fn main() {
         counters.fallbacks += c.fallbacks;
     }
     if only {
+        println!("mean iterations {:.2}", iters.iter().sum::<f64>() / iters.len() as f64);
         return;
     }
     println!(
@@ -190,11 +207,19 @@ fn main() {
         worst_resid
     );
     println!(
-        "  locate      med {:.2} us;  locate+certify med {:.2} us",
+        "  locate      med {:.2} us, then certify {:.2} us;  locate+certify (second pass) med {:.2} us",
         median(&mut t_locate),
+        median(&mut t_certify_only),
         median(&mut t_certify)
     );
     println!("  {counters:?}");
+    println!(
+        "  iterations p50 {} p90 {} p99 {} mean {:.1}",
+        quantile(&mut iters, 0.5),
+        quantile(&mut iters, 0.9),
+        quantile(&mut iters, 0.99),
+        iters.iter().sum::<f64>() / iters.len() as f64
+    );
     let q = |v: &mut Vec<f64>| {
         format!(
             "p10 {:.1e} p50 {:.1e} p90 {:.1e} below-1e-2 {:.2}",
