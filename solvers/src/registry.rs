@@ -10,6 +10,8 @@
 use std::fmt;
 use std::str::FromStr;
 
+use serde::{Deserialize, Deserializer};
+
 use crate::hierarchy::{HierarchyMethod, HierarchySettings};
 use crate::lp::{LpInner, LpOuter, LpSettings};
 use crate::model::{Grasp, Magnitude};
@@ -149,6 +151,47 @@ impl SolverChoice {
         Ok(choice)
     }
 
+    /// The method `kind` with its defaults overridden by `settings`: a table of the method's own
+    /// settings in any serde format (a TOML table of a sweep file, a JSON object). The keys are the
+    /// fields of the method's settings struct, whose `serde(default, deny_unknown_fields)` makes a
+    /// missing key keep its default and an unknown key an error naming it; a value out of range
+    /// is an error too. This is how the workbench builds any registered method, present or
+    /// future, from a configuration file.
+    pub fn with_settings<'de, D: Deserializer<'de>>(
+        kind: SolverKind,
+        settings: D,
+    ) -> Result<SolverChoice, SolverError> {
+        fn read<'de, T: Deserialize<'de>, D: Deserializer<'de>>(
+            kind: SolverKind,
+            settings: D,
+        ) -> Result<T, SolverError> {
+            T::deserialize(settings)
+                .map_err(|e| SolverError::InvalidSettings(format!("{kind} settings: {e}")))
+        }
+        let choice = match kind {
+            SolverKind::Socp => SolverChoice::Socp(read(kind, settings)?),
+            SolverKind::RayShooting => SolverChoice::RayShooting(read(kind, settings)?),
+            SolverKind::LpInner => SolverChoice::LpInner(read(kind, settings)?),
+            SolverKind::LpOuter => SolverChoice::LpOuter(read(kind, settings)?),
+            SolverKind::Hierarchy => SolverChoice::Hierarchy(read(kind, settings)?),
+        };
+        choice.validate()?;
+        Ok(choice)
+    }
+
+    /// Every setting of this choice, defaults included, as a JSON object keyed as
+    /// [`SolverChoice::with_settings`] reads it (so `with_settings(kind, settings_json())`
+    /// rebuilds the same choice).
+    pub fn settings_json(&self) -> serde_json::Value {
+        let value = match self {
+            SolverChoice::Socp(s) => serde_json::to_value(s),
+            SolverChoice::RayShooting(s) => serde_json::to_value(s),
+            SolverChoice::LpInner(s) | SolverChoice::LpOuter(s) => serde_json::to_value(s),
+            SolverChoice::Hierarchy(s) => serde_json::to_value(s),
+        };
+        value.expect("settings are plain numbers and flags")
+    }
+
     /// Which method this is.
     pub fn kind(&self) -> SolverKind {
         match self {
@@ -167,6 +210,90 @@ impl SolverChoice {
             SolverChoice::RayShooting(s) => s.validate(),
             SolverChoice::LpInner(s) | SolverChoice::LpOuter(s) => s.validate(),
             SolverChoice::Hierarchy(s) => s.validate(),
+        }
+    }
+
+    /// The same method warm-starting each solve from its previous answer (ray shooting from the
+    /// last basis), or `None` for a method that cannot (clarabel has no warm start). Trajectory
+    /// benchmarks and sweeps use it; every method declares it here.
+    pub fn warm_started(&self) -> Option<SolverChoice> {
+        match self {
+            SolverChoice::RayShooting(s) => Some(SolverChoice::RayShooting(RayShootingSettings {
+                warm_start: true,
+                ..*s
+            })),
+            // The walk starts from the previous answer's facet.
+            SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
+                from_last: true,
+                ..*s
+            })),
+            SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => None,
+        }
+    }
+
+    /// Whether each solve starts from the previous answer.
+    pub fn is_warm_started(&self) -> bool {
+        match self {
+            SolverChoice::RayShooting(s) => s.warm_start,
+            SolverChoice::Hierarchy(s) => s.from_last,
+            SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => false,
+        }
+    }
+
+    /// The same method recording the per-iteration trace of every solve (read back with
+    /// [`PreparedGrasp::trace`]), or `None` for a method that records none.
+    pub fn solve_traced(&self) -> Option<SolverChoice> {
+        match self {
+            SolverChoice::RayShooting(s) => Some(SolverChoice::RayShooting(RayShootingSettings {
+                trace: true,
+                ..*s
+            })),
+            // Its `trace` setting records the build, not the queries' refinement.
+            SolverChoice::Hierarchy(_) => None,
+            SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => None,
+        }
+    }
+
+    /// The same method recording a trace of its preparation (read back with
+    /// [`SolverChoice::prepare_with_trace`]), or `None` for a method whose preparation records
+    /// none (the hierarchy's build records its trace).
+    pub fn preparation_traced(&self) -> Option<SolverChoice> {
+        match self {
+            SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
+                trace: true,
+                ..*s
+            })),
+            SolverChoice::Socp(_)
+            | SolverChoice::RayShooting(_)
+            | SolverChoice::LpInner(_)
+            | SolverChoice::LpOuter(_) => None,
+        }
+    }
+
+    /// Prepares `grasp` like [`SolverChoice::prepare`], returning with it the method's trace of
+    /// the preparation: one JSON object of named numbers per step (for a hierarchy build, per
+    /// insertion), empty for methods that record none.
+    pub fn prepare_with_trace(
+        &self,
+        grasp: &Grasp,
+        magnitude: Magnitude,
+    ) -> Result<(Box<dyn PreparedGrasp>, Vec<serde_json::Value>), SolverError> {
+        match self {
+            SolverChoice::Hierarchy(s) => {
+                let prepared = HierarchyMethod::new(*s).prepare(grasp, magnitude)?;
+                let rows = prepared
+                    .hierarchy()
+                    .report()
+                    .trace
+                    .iter()
+                    .map(|row| serde_json::to_value(row).expect("trace rows are numbers"))
+                    .collect();
+                Ok((Box::new(prepared), rows))
+            }
+            SolverChoice::Socp(_)
+            | SolverChoice::RayShooting(_)
+            | SolverChoice::LpInner(_)
+            | SolverChoice::LpOuter(_) => Ok((self.prepare(grasp, magnitude)?, Vec::new())),
         }
     }
 
@@ -226,6 +353,69 @@ mod tests {
         }
         let err = "simplex".parse::<SolverKind>().unwrap_err();
         assert!(err.contains("unknown solver 'simplex'"), "{err}");
+    }
+
+    #[test]
+    fn settings_tables_override_defaults_and_name_unknown_keys() {
+        let table = serde_json::json!({"tolerance": 1e-3, "max_iterations": 50});
+        let choice = SolverChoice::with_settings(SolverKind::RayShooting, &table).unwrap();
+        let SolverChoice::RayShooting(s) = choice else {
+            panic!("{choice:?}")
+        };
+        assert_eq!((s.tolerance, s.max_iterations), (1e-3, 50));
+        assert_eq!(
+            s.refactor_every,
+            RayShootingSettings::default().refactor_every
+        );
+        let err =
+            SolverChoice::with_settings(SolverKind::Socp, serde_json::json!({"tolerence": 1e-3}))
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("unknown field `tolerence`"), "{err}");
+        let err =
+            SolverChoice::with_settings(SolverKind::LpInner, serde_json::json!({"generators": 2}))
+                .unwrap_err()
+                .to_string();
+        assert!(err.contains("generators"), "{err}");
+        // The full settings read back into the same choice, for every method.
+        for kind in SolverKind::ALL {
+            let choice = SolverChoice::new(kind, &CommonSettings::default()).unwrap();
+            let again = SolverChoice::with_settings(kind, choice.settings_json()).unwrap();
+            assert_eq!(again, choice, "{kind}");
+        }
+    }
+
+    #[test]
+    fn capabilities_switch_only_their_own_setting() {
+        for kind in SolverKind::ALL {
+            let choice = SolverChoice::new(kind, &CommonSettings::default()).unwrap();
+            assert!(!choice.is_warm_started(), "{kind}");
+            if let Some(warm) = choice.warm_started() {
+                assert!(warm.is_warm_started(), "{kind}");
+                assert_eq!(warm.kind(), kind);
+                // Only the switch differs.
+                let (mut a, b) = (choice.settings_json(), warm.settings_json());
+                let differing: Vec<_> = b
+                    .as_object()
+                    .unwrap()
+                    .iter()
+                    .filter(|(k, v)| a[k.as_str()] != **v)
+                    .map(|(k, _)| k.clone())
+                    .collect();
+                assert_eq!(differing.len(), 1, "{kind}: {differing:?}");
+                a[differing[0].as_str()] = b[differing[0].as_str()].clone();
+                assert_eq!(a, b);
+            }
+            if let Some(traced) = choice.solve_traced() {
+                assert_eq!(traced.kind(), kind);
+                assert!(!traced.is_warm_started());
+            }
+        }
+        // Ray shooting warm-starts and traces; clarabel has no warm start.
+        let rs = SolverChoice::new(SolverKind::RayShooting, &CommonSettings::default()).unwrap();
+        assert!(rs.warm_started().is_some() && rs.solve_traced().is_some());
+        let socp = SolverChoice::new(SolverKind::Socp, &CommonSettings::default()).unwrap();
+        assert!(socp.warm_started().is_none());
     }
 
     #[test]
