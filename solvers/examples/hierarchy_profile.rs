@@ -177,7 +177,10 @@ fn main() {
         counters.fallbacks += c.fallbacks;
     }
     if only {
-        println!("mean iterations {:.2}", iters.iter().sum::<f64>() / iters.len() as f64);
+        println!(
+            "mean iterations {:.2}",
+            iters.iter().sum::<f64>() / iters.len() as f64
+        );
         return;
     }
     println!(
