@@ -41,7 +41,7 @@ awk -v a="$(elapsed "$here/every-solver-1-thread")" -v b="$(elapsed "$here/every
 # Trajectory mode, three rounds (the machine is shared: compare the rounds' ratios).
 for rep in 1 2 3; do
   for step in 0.01 0.001 0.0001; do
-    args=(--contacts 4 --grasps 20 --wrenches 100 --magnitude normal-sum --solvers socp,ray-shooting
+    args=(--contacts 4 --grasps 20 --wrenches 100 --magnitude normal-sum --solvers socp,ray-shooting,hierarchy
           --tolerance 1e-6 --trajectory "$step")
     name="bench-trajectory-$step-round$rep"
     echo "\$ graspbench bench ${args[*]}   (load $(cut -d' ' -f1 /proc/loadavg))" > "$out/$name.txt"
