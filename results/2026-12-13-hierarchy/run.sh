@@ -69,4 +69,6 @@ rm -f "$out/scratch.hierarchy"
 cargo bench -q -p grasp-solvers --bench hierarchy -- "hierarchy_(query|refine)" \
   --warm-up-time 1 --measurement-time 2 --noplot 2>/dev/null \
   | grep -E "^hierarchy|time:" | paste - - | sed 's/  */ /g' > "$out/criterion.txt"
+# criterion: the build by magnitude, ε (0.5, 0.25) and contact count (3, 4, 6, 8), ten samples.
+"$here/build-bench.sh"
 echo "written to $out"
