@@ -171,7 +171,6 @@ fn main() {
         counters.queries += c.queries;
         counters.newton += c.newton;
         counters.pivots += c.pivots;
-        counters.engine += c.engine;
         counters.plateau += c.plateau;
         counters.scans += c.scans;
         counters.fallbacks += c.fallbacks;

@@ -18,9 +18,9 @@
 //!   σ of those forces is the upper bound, and one oracle call at the facet normal gives the lower
 //!   bound `u_Fᵀd / h_W(u_F)`. A failed check falls back to ray shooting.
 //! * [`HierarchyPrepared`] is the [`PreparedGrasp`]: when the requested tolerance is tighter than
-//!   the located gap it refines by ray shooting warm-started from the facet's basis (whose Newton
-//!   polish then starts from the facet's structure); otherwise it returns the hierarchy's own
-//!   answer (the paper's setting).
+//!   the located gap it refines through the ray-shooting engine started from the facet's
+//!   vertices and stored inverse ([`Start::Factored`], with the Newton polish below
+//!   `newton_below`); otherwise it returns the hierarchy's own answer (the paper's setting).
 //!
 //! Saved hierarchies are in [`store`]. Measurements (facet counts by ε, locators compared, query
 //! times) are in `results/2026-12-13-hierarchy/`.
@@ -703,11 +703,8 @@ pub struct QueryCounters {
     pub queries: usize,
     /// Answers refined by the Newton polish from the located facet.
     pub newton: usize,
-    /// Answers refined by simplex pivots on the located facet's stored inverse.
+    /// Answers refined by the engine from the located facet without reaching its Newton polish.
     pub pivots: usize,
-    /// Answers refined by the ray-shooting engine warm-started from the located facet (the
-    /// faster refinements could not finish).
-    pub engine: usize,
     /// Locations that needed the plateau step.
     pub plateau: usize,
     /// Locations that fell back to a scan of the leaves.
