@@ -15,15 +15,23 @@
 //!   so that no cone coefficient is ever divided by zero.
 //! * [`Outcome`]: clarabel's status, read as what it claims; the solvers turn a claim into a
 //!   [`Status`](crate::Status) only through a certificate they check themselves.
+//! * [`Clarabel::solve_certified`]: one solve and what its equilibrium multipliers certify through
+//!   the exact oracle (the certified lower bound, or a checked infeasibility direction), the part
+//!   of judging an answer that the SOCP and the outer LP share.
+//! * [`UnitSolve`] / [`solve_scaled`]: the shared `solve_into` — the zero wrench answered without
+//!   a solve, every other wrench solved as the unit wrench `d/‖d‖` and scaled back.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
+use std::time::Instant;
+
 use crate::model::{Magnitude, Wrench};
-use crate::oracle::WrenchSet;
-use crate::solution::{Solution, SolverError, Status};
+use crate::oracle::{DualBound, WrenchSet};
+use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solver::PreparedGrasp;
 use crate::verify::cone_violation;
 
 /// How much looser than clarabel's tolerance a `solved` answer of a clarabel-backed solver is
@@ -231,6 +239,78 @@ impl Clarabel {
     pub fn equilibrium_dual(&self) -> Wrench {
         -Wrench::from_column_slice(&self.solver.solution.z[..6])
     }
+
+    /// Solves with the unit wrench `unit` (scaled) in the equilibrium rows and reads what the
+    /// equilibrium multipliers `u` certify, by one oracle call: `out` is reset to
+    /// `numerical-failure` with the iterations, the oracle call and the certified lower bound
+    /// `uᵀd̂/h_W(u)` scaled back by `scale = ‖d‖`. A primal-infeasibility claim becomes
+    /// `infeasible` (with `u` as its certificate) only when the exact oracle proves it; an
+    /// unboundedness claim is a numerical artefact, since the objective is bounded below by 0 and
+    /// its iterate is a ray, not forces. Returns `None` when `out` is then final, otherwise
+    /// clarabel's claim and the certified lower bound at unit scale, for the caller to judge its
+    /// forces against.
+    pub fn solve_certified(
+        &mut self,
+        set: &WrenchSet,
+        unit: &Wrench,
+        scale: f64,
+        out: &mut Solution,
+    ) -> Result<Option<(Outcome, Option<f64>)>, SolverError> {
+        self.solve_with_rhs(unit)?;
+        let claim = self.outcome();
+        out.reset(Status::NumericalFailure);
+        out.iterations = self.iterations();
+        let u = self.equilibrium_dual();
+        let bound = DualBound::of(set, &u, unit);
+        out.oracle_calls = 1;
+        let lower = bound.lower_bound();
+        out.lower_bound = lower.map(|lo| lo * scale);
+        match claim {
+            Outcome::PrimalInfeasible => {
+                if bound.proves_infeasible() {
+                    out.status = Status::Infeasible;
+                    out.lower_bound = None;
+                    out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&u));
+                }
+                Ok(None)
+            }
+            Outcome::DualInfeasible => Ok(None),
+            _ => Ok(Some((claim, lower))),
+        }
+    }
+}
+
+/// A clarabel-backed solver's answer for a unit wrench: `solve_unit(d̂, ‖d‖, out)` with
+/// `d̂ = d/‖d‖` in scaled coordinates, writing the answer for `d` itself into `out`.
+pub(crate) trait UnitSolve: PreparedGrasp {
+    /// Answers the wrench `scale · unit` (scaled coordinates, `‖unit‖ = 1`).
+    fn solve_unit(
+        &mut self,
+        unit: &Wrench,
+        scale: f64,
+        out: &mut Solution,
+    ) -> Result<(), SolverError>;
+}
+
+/// The `solve_into` of every clarabel-backed solver: the wrench checked, the zero wrench answered
+/// without a solve, any other solved as its unit wrench — each solve then works at the same
+/// scale, so one tolerance means the same for every wrench — and the whole timed.
+pub(crate) fn solve_scaled<S: UnitSolve>(
+    solver: &mut S,
+    wrench: &Wrench,
+    out: &mut Solution,
+) -> Result<(), SolverError> {
+    check_wrench(wrench)?;
+    let start = Instant::now();
+    let d = solver.wrench_set().scale_wrench(wrench);
+    let scale = d.norm();
+    if scale == 0.0 {
+        zero_wrench_answer(solver.wrench_set(), out);
+    } else {
+        solver.solve_unit(&(d / scale), scale, out)?;
+    }
+    out.set_time(start.elapsed());
+    Ok(())
 }
 
 /// clarabel's status, read as the claim it makes (not yet a [`Status`](crate::Status)).

@@ -66,17 +66,15 @@
 //! general, the accuracy is checked on every answer rather than assumed. The disagreement measured
 //! on the project's random and ill-conditioned sets is in `results/2026-12-13-clarabel-certificates/`.
 
-use std::time::Instant;
-
 use clarabel::solver::DefaultSettings;
 use serde::{Deserialize, Serialize};
 
 use crate::clarabel_backend::{
-    self, Accuracy, Clarabel, Layout, Outcome, Problem, zero_wrench_answer,
+    self, Accuracy, Clarabel, Layout, Outcome, Problem, UnitSolve, solve_scaled,
 };
 use crate::model::{Grasp, Magnitude, Wrench};
-use crate::oracle::{DualBound, WrenchSet};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::oracle::WrenchSet;
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 /// Settings of the SOCP solver.
@@ -177,17 +175,7 @@ impl PreparedGrasp for SocpPrepared {
     }
 
     fn solve_into(&mut self, wrench: &Wrench, out: &mut Solution) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
-        let start = Instant::now();
-        let d = self.set.scale_wrench(wrench);
-        let scale = d.norm();
-        if scale == 0.0 {
-            zero_wrench_answer(&self.set, out);
-        } else {
-            self.solve_unit(&(d / scale), scale, out)?;
-        }
-        out.set_time(start.elapsed());
-        Ok(())
+        solve_scaled(self, wrench, out)
     }
 }
 
@@ -196,7 +184,9 @@ impl SocpPrepared {
     pub fn accuracy(&self) -> f64 {
         self.accuracy
     }
+}
 
+impl UnitSolve for SocpPrepared {
     /// One clarabel solve for the unit wrench `unit = d/‖d‖` (scaled), its answer scaled back by
     /// `scale = ‖d‖` and judged by its certificates (see the module docs).
     fn solve_unit(
@@ -205,31 +195,11 @@ impl SocpPrepared {
         scale: f64,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        self.solver.solve_with_rhs(unit)?;
-        let claim = self.solver.outcome();
-        out.reset(Status::NumericalFailure);
-        out.iterations = self.solver.iterations();
         // The equilibrium rows' multipliers: a dual point on success, a Farkas direction on a
         // primal-infeasibility claim; either way one oracle call says what it certifies.
-        let u = self.solver.equilibrium_dual();
-        let bound = DualBound::of(&self.set, &u, unit);
-        out.oracle_calls = 1;
-        let lower = bound.lower_bound();
-        out.lower_bound = lower.map(|lo| lo * scale);
-        match claim {
-            Outcome::PrimalInfeasible => {
-                if bound.proves_infeasible() {
-                    out.status = Status::Infeasible;
-                    out.lower_bound = None;
-                    out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
-                }
-                return Ok(());
-            }
-            // The objective is bounded below by 0: an unboundedness claim is a numerical
-            // artefact, and its iterate is a ray, not forces.
-            Outcome::DualInfeasible => return Ok(()),
-            _ => {}
-        }
+        let Some((claim, lower)) = self.solver.solve_certified(&self.set, unit, scale, out)? else {
+            return Ok(());
+        };
         let mut forces = self.layout.forces(self.solver.x());
         let sigma = self.set.sigma(&forces).max(0.0);
         let accuracy = Accuracy::measure(&self.set, unit, &forces, sigma, lower);

@@ -1,17 +1,15 @@
 //! The conservative LP: each contact's unit force set replaced by the hull of 0 and `k` of its
 //! unit-magnitude points, solved in its dual form (see the [module docs](super)).
 
-use std::time::Instant;
-
 use nalgebra::Vector4;
 
 use super::generators::{flatness, unit_directions, weighted_cap};
 use super::outer::{LpOuter, LpOuterPrepared};
 use super::{LpSettings, USABLE};
-use crate::clarabel_backend::{Clarabel, Outcome, Problem, zero_wrench_answer};
+use crate::clarabel_backend::{Clarabel, Outcome, Problem, UnitSolve, solve_scaled};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{DualBound, ScaledContact, WrenchSet};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 /// The conservative LP: each `K_i` replaced by the hull of 0 and `k` of its unit-magnitude points.
@@ -190,7 +188,9 @@ impl LpInnerPrepared {
             Some(acc)
         })
     }
+}
 
+impl UnitSolve for LpInnerPrepared {
     /// One clarabel solve for the unit wrench `unit = d/‖d‖` (scaled), its answer scaled back by
     /// `scale = ‖d‖` and judged by its certificates (see the module docs).
     fn solve_unit(
@@ -301,17 +301,7 @@ impl PreparedGrasp for LpInnerPrepared {
     }
 
     fn solve_into(&mut self, wrench: &Wrench, out: &mut Solution) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
-        let start = Instant::now();
-        let d = self.set.scale_wrench(wrench);
-        let scale = d.norm();
-        if scale == 0.0 {
-            zero_wrench_answer(&self.set, out);
-        } else {
-            self.solve_unit(&(d / scale), scale, out)?;
-        }
-        out.set_time(start.elapsed());
-        Ok(())
+        solve_scaled(self, wrench, out)
     }
 }
 

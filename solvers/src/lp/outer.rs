@@ -1,14 +1,12 @@
 //! The relaxation LP: each friction cone (and, for the weighted magnitudes, the norm ball) replaced
 //! by `k` tangent half-spaces, solved as written (see the [module docs](super)).
 
-use std::time::Instant;
-
 use super::generators::{flatness, unit_directions, weighted_cap};
 use super::{LpSettings, USABLE};
-use crate::clarabel_backend::{Clarabel, Layout, Outcome, Problem, zero_wrench_answer};
+use crate::clarabel_backend::{Clarabel, Layout, Outcome, Problem, UnitSolve, solve_scaled};
 use crate::model::{Grasp, Magnitude, Wrench};
-use crate::oracle::{DualBound, WrenchSet};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::oracle::WrenchSet;
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 /// The relaxation LP: each cone (and, for 3b, the norm ball) replaced by `k` tangent half-spaces.
@@ -59,41 +57,23 @@ impl LpOuterPrepared {
     pub fn generators(&self) -> usize {
         self.generators
     }
+}
 
+impl UnitSolve for LpOuterPrepared {
     /// One clarabel solve for the unit wrench `unit = d/‖d‖` (scaled), its answer scaled back by
     /// `scale = ‖d‖` and judged by its certificates (see the module docs).
-    pub(super) fn solve_unit(
+    fn solve_unit(
         &mut self,
         unit: &Wrench,
         scale: f64,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        self.solver.solve_with_rhs(unit)?;
-        let claim = self.solver.outcome();
-        out.reset(Status::NumericalFailure);
-        out.iterations = self.solver.iterations();
-        // As in the SOCP: u = −z_eq, a dual point on success, the Farkas direction on a
-        // primal-infeasibility claim.
-        let u = self.solver.equilibrium_dual();
-        let bound = DualBound::of(&self.set, &u, unit);
-        out.oracle_calls = 1;
-        let lower = bound.lower_bound();
-        out.lower_bound = lower.map(|lo| lo * scale);
-        match claim {
-            Outcome::PrimalInfeasible => {
-                // The relaxation is out of reach, so the true problem is too — but only the exact
-                // oracle's check of the direction makes that a certificate.
-                if bound.proves_infeasible() {
-                    out.status = Status::Infeasible;
-                    out.lower_bound = None;
-                    out.set_certificate(&self.set.grasp().frame().direction_to_grasp_units(&u));
-                }
-                return Ok(());
-            }
-            // Objective bounded below by 0: a numerical artefact, and x is a ray.
-            Outcome::DualInfeasible => return Ok(()),
-            _ => {}
-        }
+        // As in the SOCP: u = −z_eq. On a primal-infeasibility claim the relaxation is out of
+        // reach, so the true problem is too — but only the exact oracle's check of the direction
+        // makes that a certificate, which `solve_certified` makes.
+        let Some((claim, lower)) = self.solver.solve_certified(&self.set, unit, scale, out)? else {
+            return Ok(());
+        };
         let mut forces = self.layout.forces(self.solver.x());
         let residual = (self.set.resultant(&forces) - unit).norm();
         let value = self.solver.objective().max(0.0);
@@ -121,17 +101,7 @@ impl PreparedGrasp for LpOuterPrepared {
     }
 
     fn solve_into(&mut self, wrench: &Wrench, out: &mut Solution) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
-        let start = Instant::now();
-        let d = self.set.scale_wrench(wrench);
-        let scale = d.norm();
-        if scale == 0.0 {
-            zero_wrench_answer(&self.set, out);
-        } else {
-            self.solve_unit(&(d / scale), scale, out)?;
-        }
-        out.set_time(start.elapsed());
-        Ok(())
+        solve_scaled(self, wrench, out)
     }
 }
 
