@@ -48,4 +48,13 @@ for rep in 1 2 3; do
     "$g" bench "${args[@]}" >> "$out/$name.txt"
   done
 done
+# Three more rounds at the smallest step, where warm ray shooting's ratio to the SOCP is near 100×.
+for rep in 4 5 6; do
+  step=0.0001
+  args=(--contacts 4 --grasps 20 --wrenches 100 --magnitude normal-sum --solvers socp,ray-shooting,hierarchy
+        --tolerance 1e-6 --trajectory "$step")
+  name="bench-trajectory-$step-round$rep"
+  echo "\$ graspbench bench ${args[*]}   (load $(cut -d' ' -f1 /proc/loadavg))" > "$out/$name.txt"
+  "$g" bench "${args[@]}" >> "$out/$name.txt"
+done
 echo "written to $here"
