@@ -56,5 +56,6 @@ for rep in 4 5 6; do
   name="bench-trajectory-$step-round$rep"
   echo "\$ graspbench bench ${args[*]}   (load $(cut -d' ' -f1 /proc/loadavg))" > "$out/$name.txt"
   "$g" bench "${args[@]}" >> "$out/$name.txt"
+  "$g" bench "${args[@]}" --format json > "$out/$name.json"
 done
 echo "written to $here"
