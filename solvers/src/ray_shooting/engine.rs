@@ -327,8 +327,9 @@ pub struct Workspace {
     carried: Vec<f64>,
     /// The answer's forces (when not polished).
     answer: Vec<[f64; 4]>,
-    /// The basis the last solve ended on, and the wrench it was computed for.
+    /// The basis the last solve ended on, its inverse, and the wrench it was computed for.
     previous_cols: Matrix6<f64>,
+    previous_binv: Matrix6<f64>,
     previous_forces: Vec<[f64; 4]>,
     previous_wrench: Option<Wrench>,
     /// Set when the workspace was last used with this oracle fingerprint.
@@ -363,6 +364,7 @@ impl Workspace {
             carried: vec![0.0; m],
             answer: vec![[0.0; 4]; m],
             previous_cols: Matrix6::zeros(),
+            previous_binv: Matrix6::identity(),
             previous_forces: vec![[0.0; 4]; 6 * m],
             previous_wrench: None,
             fingerprint: None,
@@ -516,6 +518,7 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         report.lower_bound = report.lower_bound.min(up);
         if !matches!(termination, Termination::NumericalFailure) {
             ws.previous_cols = ws.cols;
+            ws.previous_binv = ws.binv;
             ws.previous_forces.copy_from_slice(&ws.forces);
             ws.previous_wrench = Some(*d);
         }
@@ -576,7 +579,10 @@ impl Workspace {
                 anchor = self.previous_wrench;
                 self.cols = self.previous_cols;
                 self.forces.copy_from_slice(&self.previous_forces);
-                self.load_columns(d)
+                // The inverse the last solve ended with: checked against d, refactorized if it
+                // does not reproduce it, so a drifted one costs a factorization, not an error.
+                let inverse = self.previous_binv;
+                self.load_factored(&inverse, d)
             }
             Start::Previous => false,
             Start::Basis(b) => {
