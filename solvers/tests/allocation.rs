@@ -21,6 +21,25 @@ fn allocations(f: impl FnOnce()) -> u64 {
     allocation_counter::measure(f).count_total
 }
 
+/// Answers `wrenches[0]` outside the measured region (buffers take their size there), then every
+/// other wrench inside it; returns how many of those ended with `status`, and the allocations.
+fn count_after_the_first(
+    solver: &mut impl PreparedGrasp,
+    wrenches: &[Wrench],
+    status: Status,
+) -> (usize, u64) {
+    let mut out = Solution::with_status(Status::Solved);
+    solver.solve_into(&wrenches[0], &mut out).unwrap();
+    let mut matching = 0;
+    let count = allocations(|| {
+        for w in &wrenches[1..] {
+            solver.solve_into(w, &mut out).unwrap();
+            matching += usize::from(out.status == status);
+        }
+    });
+    (matching, count)
+}
+
 #[test]
 fn the_counter_counts() {
     // A zero below could otherwise mean the allocator is not installed.
@@ -43,15 +62,8 @@ fn repeated_ray_shooting_queries_allocate_nothing() {
                     })
                     .prepare(&s.grasp, magnitude)
                     .unwrap();
-                    let mut out = Solution::with_status(Status::Solved);
-                    solver.solve_into(&wrenches[0], &mut out).unwrap();
-                    let mut solved = 0;
-                    let count = allocations(|| {
-                        for w in &wrenches[1..] {
-                            solver.solve_into(w, &mut out).unwrap();
-                            solved += usize::from(out.status == Status::Solved);
-                        }
-                    });
+                    let (solved, count) =
+                        count_after_the_first(&mut solver, &wrenches, Status::Solved);
                     let label = format!("{magnitude} warm={warm_start} tol={tolerance}");
                     assert_eq!(solved, wrenches.len() - 1, "{label}");
                     assert_eq!(count, 0, "{label}: {count} allocations in 49 queries");
@@ -90,15 +102,8 @@ fn repeated_infeasible_queries_allocate_nothing() {
             })
             .prepare(&grasp, magnitude)
             .unwrap();
-            let mut out = Solution::with_status(Status::Solved);
-            solver.solve_into(&wrenches[0], &mut out).unwrap();
-            let mut infeasible = 0;
-            let count = allocations(|| {
-                for w in &wrenches[1..] {
-                    solver.solve_into(w, &mut out).unwrap();
-                    infeasible += usize::from(out.status == Status::Infeasible);
-                }
-            });
+            let (infeasible, count) =
+                count_after_the_first(&mut solver, &wrenches, Status::Infeasible);
             assert!(
                 infeasible >= 10,
                 "{magnitude}: only {infeasible} infeasible"
@@ -181,15 +186,8 @@ fn repeated_hierarchy_queries_allocate_nothing() {
                         })
                         .prepare(&s.grasp, magnitude)
                         .unwrap();
-                        let mut out = Solution::with_status(Status::Solved);
-                        solver.solve_into(&wrenches[0], &mut out).unwrap();
-                        let mut solved = 0;
-                        let count = allocations(|| {
-                            for w in &wrenches[1..] {
-                                solver.solve_into(w, &mut out).unwrap();
-                                solved += usize::from(out.status == Status::Solved);
-                            }
-                        });
+                        let (solved, count) =
+                            count_after_the_first(&mut solver, &wrenches, Status::Solved);
                         let label =
                             format!("{magnitude} {locator} tol={tolerance} from_last={from_last}");
                         assert_eq!(solved, wrenches.len() - 1, "{label}");
