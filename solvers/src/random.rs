@@ -199,18 +199,18 @@ pub struct SampledGrasp {
 }
 
 impl GraspSampler {
-    /// Checks the ranges.
+    /// Checks the ranges; errors start with the field name (`mu: …`).
     pub fn validate(&self) -> Result<(), String> {
         let ordered = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] <= r[1];
         if self.contacts == 0 {
-            return Err("a grasp needs at least one contact".into());
+            return Err("contacts: a grasp needs at least one contact".into());
         }
         if !ordered(self.mu) || self.mu[0] < 0.0 {
-            return Err(format!("mu range {:?} must be 0 ≤ lo ≤ hi", self.mu));
+            return Err(format!("mu: range {:?} must be 0 ≤ lo ≤ hi", self.mu));
         }
         if !ordered(self.mu_spin) || self.mu_spin[0] < 0.0 {
             return Err(format!(
-                "mu_spin range {:?} must be 0 ≤ lo ≤ hi",
+                "mu_spin: range {:?} must be 0 ≤ lo ≤ hi",
                 self.mu_spin
             ));
         }
@@ -219,25 +219,25 @@ impl GraspSampler {
             ("frictionless_fraction", self.frictionless_fraction),
         ] {
             if !(0.0..=1.0).contains(&p) {
-                return Err(format!("{name} must be in [0, 1], got {p}"));
+                return Err(format!("{name}: must be in [0, 1], got {p}"));
             }
         }
         if !(self.normal_noise >= 0.0 && self.normal_noise < PI / 2.0) {
             return Err(format!(
-                "normal_noise must be in [0, π/2), got {}",
+                "normal_noise: must be in [0, π/2) radians, got {}",
                 self.normal_noise
             ));
         }
         if !(self.min_margin >= 0.0 && self.min_margin.is_finite()) {
             return Err(format!(
-                "min_margin must be finite and ≥ 0, got {}",
+                "min_margin: must be ≥ 0 and finite, got {}",
                 self.min_margin
             ));
         }
         if self.max_draws == 0 {
-            return Err("max_draws must be positive".into());
+            return Err("max_draws: must be at least 1".into());
         }
-        self.shape.validate()
+        self.shape.validate().map_err(|e| format!("shape: {e}"))
     }
 
     /// One grasp, force closure or not; an error when the settings are out of range.

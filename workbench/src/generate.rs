@@ -21,7 +21,6 @@
 //! from streams `4j+1`, `4j+2` and `4j+3`, so changing the number of one kind of query changes
 //! nothing else, and every grasp is independent of the others.
 
-use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 use grasp_solvers::Wrench;
@@ -140,9 +139,9 @@ impl Default for QuerySettings {
 }
 
 impl Family {
-    /// Checks the ranges; errors start with the field name.
+    /// Checks the ranges; errors start with the field name. What a family shares with
+    /// [`GraspSampler`] is checked by it.
     pub fn validate(&self) -> Result<(), String> {
-        self.shape.validate().map_err(|e| format!("shape: {e}"))?;
         let [lo, hi] = self.contacts;
         if lo == 0 || lo > hi || hi > 64 {
             return Err(format!(
@@ -152,36 +151,12 @@ impl Family {
         if self.count == 0 {
             return Err("count: must be at least 1".into());
         }
-        range("mu", self.mu)?;
-        range("mu_spin", self.mu_spin)?;
-        for (name, p) in [
-            ("hard_fraction", self.hard_fraction),
-            ("frictionless_fraction", self.frictionless_fraction),
-        ] {
-            if !(0.0..=1.0).contains(&p) {
-                return Err(format!("{name}: must be in [0, 1], got {p}"));
-            }
-        }
+        self.sampler(lo).validate()?;
         if self.hard_fraction + self.frictionless_fraction > 1.0 {
             return Err(format!(
                 "hard_fraction: hard_fraction + frictionless_fraction must be ≤ 1, got {}",
                 self.hard_fraction + self.frictionless_fraction
             ));
-        }
-        if !(self.normal_noise >= 0.0 && self.normal_noise < PI / 2.0) {
-            return Err(format!(
-                "normal_noise: must be in [0, π/2) radians, got {}",
-                self.normal_noise
-            ));
-        }
-        if !(self.min_margin >= 0.0 && self.min_margin.is_finite()) {
-            return Err(format!(
-                "min_margin: must be ≥ 0 and finite, got {}",
-                self.min_margin
-            ));
-        }
-        if self.max_draws == 0 {
-            return Err("max_draws: must be at least 1".into());
         }
         Ok(())
     }
