@@ -45,9 +45,9 @@ use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::random::unit_wrench;
-use crate::ray_shooting::RayShootingSettings;
-use crate::ray_shooting::engine::{self, Report, Start, Termination, Workspace};
+use crate::ray_shooting::engine::{self, Start, Workspace};
 use crate::ray_shooting::newton;
+use crate::ray_shooting::{RayShootingSettings, write_report};
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -789,31 +789,6 @@ impl HierarchyPrepared {
     pub fn reset_trajectory(&mut self) {
         self.last_leaf = None;
     }
-
-    /// Writes an engine report into `out` (scaled forces from the engine's workspace).
-    fn write_report(&self, report: &Report, out: &mut Solution) {
-        let set = self.hierarchy.wrench_set();
-        out.status = match report.termination {
-            Termination::GapReached => Status::Solved,
-            Termination::IterationLimit => Status::IterationLimit,
-            Termination::Stalled => Status::Stalled,
-            Termination::Infeasible { .. } => Status::Infeasible,
-            Termination::NumericalFailure => Status::NumericalFailure,
-        };
-        out.iterations = report.iterations;
-        out.oracle_calls += report.oracle_calls;
-        if report.lower_bound > 0.0 {
-            out.lower_bound = Some(report.lower_bound);
-        }
-        if let Termination::Infeasible { direction } = report.termination {
-            out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&direction));
-        }
-        if let Some(sigma) = report.upper_bound {
-            out.sigma = Some(sigma);
-            out.upper_bound = Some(sigma);
-            set.write_contact_forces(self.refinement.engine.forces(), &mut out.contacts);
-        }
-    }
 }
 
 impl PreparedGrasp for HierarchyPrepared {
@@ -837,8 +812,7 @@ impl HierarchyPrepared {
     ) -> Result<(), SolverError> {
         check_wrench(wrench)?;
         let start = Instant::now();
-        let hierarchy = Arc::clone(&self.hierarchy);
-        let h = &*hierarchy;
+        let h: &Hierarchy = &self.hierarchy;
         let set = h.wrench_set();
         let d = set.scale_wrench(wrench);
         let d6: [f64; 6] = d.into();
@@ -878,7 +852,7 @@ impl HierarchyPrepared {
                 &mut self.refinement.engine,
                 &mut (),
             )?;
-            self.write_report(&report, out);
+            write_report(set, &report, self.refinement.engine.forces(), out);
             out.set_time(start.elapsed());
             return Ok(());
         };
@@ -925,7 +899,7 @@ impl HierarchyPrepared {
         } else {
             self.counters.pivots += 1;
         }
-        self.write_report(&report, out);
+        write_report(set, &report, self.refinement.engine.forces(), out);
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
         {

@@ -282,34 +282,40 @@ impl RayShootingPrepared {
 
     /// The engine's report and forces as a [`Solution`] in grasp units.
     fn write(&self, report: &Report, out: &mut Solution) {
-        let status = match report.termination {
-            Termination::GapReached => Status::Solved,
-            Termination::IterationLimit => Status::IterationLimit,
-            Termination::Stalled => Status::Stalled,
-            Termination::Infeasible { .. } => Status::Infeasible,
-            Termination::NumericalFailure => Status::NumericalFailure,
-        };
-        out.reset(status);
-        out.iterations = report.iterations;
-        out.oracle_calls = report.oracle_calls;
-        if report.lower_bound > 0.0 || report.upper_bound == Some(0.0) {
-            out.lower_bound = Some(report.lower_bound);
-        }
-        if let Termination::Infeasible { direction } = report.termination {
-            out.set_certificate(
-                &self
-                    .set
-                    .grasp()
-                    .frame()
-                    .direction_to_grasp_units(&direction),
-            );
-        }
-        if let Some(sigma) = report.upper_bound {
-            out.sigma = Some(sigma);
-            out.upper_bound = Some(sigma);
-            self.set
-                .write_contact_forces(self.workspace.forces(), &mut out.contacts);
-        }
+        out.reset(Status::NumericalFailure);
+        write_report(&self.set, report, self.workspace.forces(), out);
+    }
+}
+
+/// Writes an engine [`Report`] over what `out` already holds (the caller resets it, or keeps
+/// fields of its own such as a hierarchy's facets visited): the status its termination means,
+/// its iterations, its oracle calls added, the certified bounds, an infeasibility certificate,
+/// and `forces` (the engine workspace's answer, scaled) in grasp units when it has an upper bound.
+pub(crate) fn write_report(
+    set: &WrenchSet,
+    report: &Report,
+    forces: &[[f64; 4]],
+    out: &mut Solution,
+) {
+    out.status = match report.termination {
+        Termination::GapReached => Status::Solved,
+        Termination::IterationLimit => Status::IterationLimit,
+        Termination::Stalled => Status::Stalled,
+        Termination::Infeasible { .. } => Status::Infeasible,
+        Termination::NumericalFailure => Status::NumericalFailure,
+    };
+    out.iterations = report.iterations;
+    out.oracle_calls += report.oracle_calls;
+    if report.lower_bound > 0.0 || report.upper_bound == Some(0.0) {
+        out.lower_bound = Some(report.lower_bound);
+    }
+    if let Termination::Infeasible { direction } = report.termination {
+        out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&direction));
+    }
+    if let Some(sigma) = report.upper_bound {
+        out.sigma = Some(sigma);
+        out.upper_bound = Some(sigma);
+        set.write_contact_forces(forces, &mut out.contacts);
     }
 }
 
