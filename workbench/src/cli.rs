@@ -310,6 +310,10 @@ pub struct SweepArgs {
     /// Stop abruptly after this many tasks, leaving the folder as a kill would (for tests).
     #[arg(long, hide = true)]
     pub stop_after: Option<usize>,
+    /// Once the folder's lock is taken, wait until this file exists before any work (for tests:
+    /// a second writer then meets the lock whatever the machine's speed).
+    #[arg(long, hide = true, value_name = "FILE")]
+    pub hold_lock_until: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -18,6 +18,8 @@ mod config;
 mod dataset;
 mod draw;
 mod generate;
+mod integrity;
+mod lock;
 mod merge;
 mod plot;
 mod provenance;

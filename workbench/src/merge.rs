@@ -3,14 +3,20 @@
 //! sweep had run in one piece.
 //!
 //! The shards must come from the same plan (same config and datasets: their `plan.json` equal but
-//! for the shard), be complete, and be exactly shards 1…N of N. Their rows are concatenated and
-//! sorted by task — tasks are disjoint across shards — so the merged files equal those of an
-//! unsharded run apart from the timing columns. The merged provenance keeps every shard's
-//! sessions.
+//! for the shard) and the same code (one git commit in every session of every shard), be exactly
+//! shards 1…N of N, none of them being written (a live lock, [`crate::lock`]), and each complete
+//! and consistent by its journal ([`crate::integrity`]: every task of the shard journaled once,
+//! every data file's lines counted and checksummed as journaled) — `status.json` is not trusted
+//! for it. The first failed check is the error, naming the shard's folder and the problem.
+//!
+//! Their rows are concatenated and sorted by task — tasks are disjoint across shards — so the
+//! merged files equal those of an unsharded run apart from the timing columns. The merged
+//! provenance keeps every shard's sessions.
 
 use std::path::Path;
 
 use crate::cli::MergeArgs;
+use crate::integrity;
 use crate::provenance::{self, Provenance};
 use crate::store::{self, Status};
 
@@ -26,21 +32,50 @@ pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
     let mut count = None;
     let mut seen = std::collections::BTreeSet::new();
     let mut done = 0;
+    let mut code: Option<(String, &Path)> = None;
     for dir in shards {
         let mut p = store::read_json(&dir.join(store::PLAN))
             .map_err(|e| format!("{}: not a results folder ({e})", dir.display()))?;
         let status = store::read_status(dir)?;
-        if !status.complete {
+        let [i, n] = status.shard;
+        if let Some(writer) = crate::lock::live_writer(dir) {
             return Err(format!(
-                "{}: shard {}/{} is incomplete ({} of {} tasks): finish it with `sweep --resume` first",
-                dir.display(),
-                status.shard[0],
-                status.shard[1],
-                status.done,
-                status.tasks
+                "{}: shard {i}/{n} is being written by {writer}: merge once it has ended",
+                dir.display()
             ));
         }
-        let [i, n] = status.shard;
+        // The journal, not status.json, says what is done: every task of the shard journaled
+        // once, and every data file as its journal says.
+        let plan_tasks = p["tasks"].as_u64().unwrap_or(0) as usize;
+        let journaled = integrity::journal(dir, [i, n], plan_tasks)
+            .map_err(|e| format!("shard {i}/{n} is inconsistent: {e}"))?;
+        let expected = integrity::shard_tasks([i, n], plan_tasks);
+        if journaled.len() != expected.len() {
+            return Err(format!(
+                "{}: shard {i}/{n} is incomplete ({} of {} tasks done): finish it with `sweep --resume` first",
+                dir.display(),
+                journaled.len(),
+                expected.len()
+            ));
+        }
+        integrity::check_data(dir, &journaled, true)
+            .map_err(|e| format!("shard {i}/{n} is inconsistent: {e}"))?;
+        // One code for every shard: the commit of every session that wrote it.
+        let provenance = Provenance::load(&dir.join(store::PROVENANCE))?;
+        for session in &provenance.sessions {
+            let commit = &session.git.commit;
+            match &code {
+                None => code = Some((commit.clone(), dir)),
+                Some((first, from)) if first != commit => {
+                    return Err(format!(
+                        "{}: shard {i}/{n} was written by commit {commit}, {} by {first}: the shards of one sweep must come from the same code",
+                        dir.display(),
+                        from.display()
+                    ));
+                }
+                Some(_) => {}
+            }
+        }
         if *count.get_or_insert(n) != n {
             return Err(format!(
                 "{}: shard {i}/{n} belongs to a split into {n} parts, the others to {}",
@@ -63,7 +98,7 @@ pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
             }
             Some(_) => {}
         }
-        done += status.done;
+        done += journaled.len();
     }
     let (Some(mut plan), Some(n)) = (plan, count) else {
         return Err("give at least one shard folder".into());

@@ -74,6 +74,37 @@ pub struct Session {
     pub git: Git,
     /// The machine.
     pub host: Host,
+    /// The Slurm job this session ran in, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm: Option<Slurm>,
+}
+
+/// The Slurm job of a session (its environment variables), so that a shard's rows lead back to
+/// the job, the array task and the node that wrote them, and its log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Slurm {
+    /// `SLURM_JOB_ID`: this array task's own job id (kept by a requeue).
+    pub job_id: String,
+    /// `SLURM_ARRAY_JOB_ID`: the array's job id.
+    pub array_job_id: Option<String>,
+    /// `SLURM_ARRAY_TASK_ID`.
+    pub array_task_id: Option<String>,
+    /// `SLURM_RESTART_COUNT`: how many times the job was requeued.
+    pub restart_count: Option<String>,
+    /// `SLURMD_NODENAME`.
+    pub node: Option<String>,
+}
+
+/// The Slurm job of this process, if `SLURM_JOB_ID` is set.
+pub fn slurm() -> Option<Slurm> {
+    let var = |name: &str| std::env::var(name).ok();
+    Some(Slurm {
+        job_id: var("SLURM_JOB_ID")?,
+        array_job_id: var("SLURM_ARRAY_JOB_ID"),
+        array_task_id: var("SLURM_ARRAY_TASK_ID"),
+        restart_count: var("SLURM_RESTART_COUNT"),
+        node: var("SLURMD_NODENAME"),
+    })
 }
 
 /// The provenance file.

@@ -164,6 +164,9 @@ fn line(
 pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), String> {
     let plan = store::read_json(&dir.join(store::PLAN))?;
     let status = store::read_status(dir)?;
+    // Rows altered after they were written (an edited digit, a second writer) are no report.
+    let plan_tasks = plan["tasks"].as_u64().map_or(usize::MAX, |t| t as usize);
+    crate::integrity::check_folder(dir, status.shard, plan_tasks, status.complete)?;
     let rows: Vec<Row> = store::read_csv(&dir.join(store::ROWS))?;
     let prepares: Vec<PrepareRecord> = store::read_csv(&dir.join(store::PREPARE))?;
     let provenance = Provenance::load(&dir.join(store::PROVENANCE)).ok();

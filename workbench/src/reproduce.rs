@@ -109,6 +109,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
         resume: false,
         shard: None,
         stop_after: None,
+        hold_lock_until: None,
     })?;
     let (lines, md) = crate::report::build(&layout.results, None)?;
     write_atomic(&layout.results.join("report.md"), md.as_bytes())?;

@@ -263,6 +263,19 @@ pub struct JournalRecord {
     pub prepare_traces: usize,
     /// Wall time of the task (ms).
     pub elapsed_ms: f64,
+    /// FNV-1a 64 checksum of the task's lines in `rows.csv` ([`crate::integrity`]; empty in
+    /// journals written before checksums).
+    #[serde(default)]
+    pub rows_fnv: String,
+    /// Checksum of its lines in `traces.csv`.
+    #[serde(default)]
+    pub traces_fnv: String,
+    /// Checksum of its lines in `prepare.csv`.
+    #[serde(default)]
+    pub prepares_fnv: String,
+    /// Checksum of its lines in `prepare_trace.csv`.
+    #[serde(default)]
+    pub prepare_traces_fnv: String,
 }
 
 /// What one task produced.
@@ -349,6 +362,26 @@ fn write_json(path: &Path, value: &impl Serialize) -> Result<(), String> {
     write_atomic(path, text.as_bytes())
 }
 
+/// The data lines of a store file, each with its task, in file order.
+pub(crate) type TaskLines = Vec<(usize, Vec<u8>)>;
+
+/// The data lines of a store file with their task, and whether a torn last line was left out
+/// (for [`crate::integrity`]).
+pub(crate) fn task_lines(path: &Path) -> Result<(TaskLines, bool), String> {
+    let file = read_lines(path)?;
+    let mut out = Vec::with_capacity(file.lines.len());
+    for line in file.lines {
+        let task = task_of(&line).ok_or_else(|| {
+            format!(
+                "{}: a line does not start with a task index",
+                path.display()
+            )
+        })?;
+        out.push((task, line));
+    }
+    Ok((out, file.torn))
+}
+
 /// The task index a data line starts with.
 fn task_of(line: &[u8]) -> Option<usize> {
     let end = line.iter().position(|b| *b == b',').unwrap_or(line.len());
@@ -427,6 +460,8 @@ struct Files {
     prepare: File,
     prepare_trace: File,
     journal: File,
+    /// Journal lines in the file (finished tasks), for `status.json`.
+    journaled: usize,
 }
 
 /// An open results folder being written by a sweep.
@@ -477,7 +512,7 @@ impl Store {
             write_atomic(&dir.join(name), &header)?;
         }
         let store = Store::open(dir, BTreeSet::new(), shard, tasks)?;
-        store.write_status(false)?;
+        store.write_status(0, false)?;
         Ok(store)
     }
 
@@ -507,39 +542,26 @@ impl Store {
                 dir.display()
             ));
         }
+        if !crate::integrity::has_checksums(dir)? {
+            return Err(format!(
+                "--resume: {} was written by an older graspbench (its journal has no checksums); start the sweep again in another folder",
+                dir.display()
+            ));
+        }
         let journal = dir.join(JOURNAL);
         rewrite(&journal, None, false)?;
-        let done: BTreeSet<usize> = read_csv::<JournalRecord>(&journal)?
-            .into_iter()
-            .map(|r| r.task)
-            .collect();
-        let records: BTreeMap<usize, JournalRecord> = read_csv::<JournalRecord>(&journal)?
-            .into_iter()
-            .map(|r| (r.task, r))
-            .collect();
-        for (name, count) in [
-            (
-                ROWS,
-                (|r: &JournalRecord| r.rows) as fn(&JournalRecord) -> usize,
-            ),
-            (TRACES, |r: &JournalRecord| r.traces),
-            (PREPARE, |r: &JournalRecord| r.prepares),
-            (PREPARE_TRACE, |r: &JournalRecord| r.prepare_traces),
-        ] {
-            let counts = rewrite(&dir.join(name), Some(&done), false)?;
-            for (task, r) in &records {
-                let found = counts.get(task).copied().unwrap_or(0);
-                if found != count(r) {
-                    return Err(format!(
-                        "{} is inconsistent: task {task} has {found} lines in {name}, its journal line says {}",
-                        dir.display(),
-                        count(r)
-                    ));
-                }
-            }
+        let plan_tasks = stored["tasks"].as_u64().map_or(usize::MAX, |t| t as usize);
+        let records = crate::integrity::journal(dir, shard, plan_tasks)
+            .map_err(|e| format!("--resume: {e}"))?;
+        let done: BTreeSet<usize> = records.keys().copied().collect();
+        for (name, _) in crate::integrity::DATA {
+            rewrite(&dir.join(name), Some(&done), false)?;
         }
+        crate::integrity::check_data(dir, &records, true)
+            .map_err(|e| format!("--resume: {} is inconsistent: {e}", dir.display()))?;
+        let journaled = done.len();
         let store = Store::open(dir, done, shard, tasks)?;
-        store.write_status(false)?;
+        store.write_status(journaled, false)?;
         Ok(store)
     }
 
@@ -549,6 +571,7 @@ impl Store {
         shard: [usize; 2],
         tasks: usize,
     ) -> Result<Store, String> {
+        let journaled = done.len();
         Ok(Store {
             dir: dir.to_path_buf(),
             files: Mutex::new(Files {
@@ -557,6 +580,7 @@ impl Store {
                 prepare: open_append(&dir.join(PREPARE))?,
                 prepare_trace: open_append(&dir.join(PREPARE_TRACE))?,
                 journal: open_append(&dir.join(JOURNAL))?,
+                journaled,
             }),
             done,
             shard,
@@ -588,6 +612,10 @@ impl Store {
             prepares: out.prepares.len(),
             prepare_traces: out.prepare_traces.len(),
             elapsed_ms: out.elapsed_ms,
+            rows_fnv: crate::integrity::checksum(&rows),
+            traces_fnv: crate::integrity::checksum(&traces),
+            prepares_fnv: crate::integrity::checksum(&prepares),
+            prepare_traces_fnv: crate::integrity::checksum(&prepare_traces),
         }])?;
         let mut files = self.files.lock().unwrap_or_else(|e| e.into_inner());
         let fail = |name: &str, e: std::io::Error| {
@@ -618,30 +646,31 @@ impl Store {
             .write_all(&journal)
             .map_err(|e| fail(JOURNAL, e))?;
         files.journal.flush().map_err(|e| fail(JOURNAL, e))?;
+        // Kept current, so that a folder killed mid-sweep says how far it got.
+        files.journaled += 1;
+        self.write_status(files.journaled, false)?;
         then();
         Ok(())
     }
 
     /// Sorts every file by task once every task is done, and records the state.
     pub fn finish(&self, complete: bool) -> Result<(), String> {
-        let _files = self.files.lock().unwrap_or_else(|e| e.into_inner());
+        let files = self.files.lock().unwrap_or_else(|e| e.into_inner());
         if complete {
             for name in FILES {
                 rewrite(&self.dir.join(name), None, true)?;
             }
         }
-        drop(_files);
-        self.write_status(complete)
+        self.write_status(files.journaled, complete)
     }
 
-    fn write_status(&self, complete: bool) -> Result<(), String> {
-        let journal = read_csv::<JournalRecord>(&self.dir.join(JOURNAL))?;
+    fn write_status(&self, done: usize, complete: bool) -> Result<(), String> {
         write_json(
             &self.dir.join(STATUS),
             &Status {
                 shard: self.shard,
                 tasks: self.tasks,
-                done: journal.len(),
+                done,
                 complete,
             },
         )

@@ -428,6 +428,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         ));
     }
     config::check_writable(&out_dir).map_err(|e| format!("{key}: {e}"))?;
+    // Taken before the folder is read or written, held to the end of the sweep.
+    let _lock = crate::lock::WriterLock::acquire(&out_dir)?;
+    if let Some(release) = &args.hold_lock_until {
+        while !release.exists() {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    }
     let tasks: Vec<Task> = plan
         .tasks()
         .into_iter()
@@ -472,6 +479,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         rows_written: 0,
         git: provenance::git_state(&out_dir),
         host: provenance::host(),
+        slurm: provenance::slurm(),
     });
     store::write_json_file(&provenance_path, &provenance)?;
 

@@ -92,7 +92,16 @@ fn write_config(dir: &Path, body: &str) -> PathBuf {
 
 /// Every store file of a results folder with the timing columns blanked.
 fn contents(dir: &Path) -> Vec<(String, Vec<Vec<String>>)> {
-    let timing = ["time_us", "prepare_us", "elapsed_ms"];
+    // The journal's checksums cover the timing columns of the task's lines, so they vary too.
+    let timing = [
+        "time_us",
+        "prepare_us",
+        "elapsed_ms",
+        "rows_fnv",
+        "traces_fnv",
+        "prepares_fnv",
+        "prepare_traces_fnv",
+    ];
     [
         "rows.csv",
         "traces.csv",
