@@ -13,8 +13,9 @@
 #
 # CONFIG and RESULTS may be relative to the directory sbatch is run from; the script assumes no
 # other working directory. The binary: $GRASPBENCH if set, else target/release/graspbench of the
-# repository holding this script, else of $SLURM_SUBMIT_DIR, else graspbench on PATH (build it
-# once on the login node: cargo build --release -p grasp-workbench). Each attempt's output is
+# repository holding this script (run by hand; sbatch runs a copy of the script kept elsewhere),
+# else of $SLURM_SUBMIT_DIR (submitted from the repository root), else graspbench on PATH (build
+# it once on the login node: cargo build --release -p grasp-workbench). Each attempt's output is
 # appended to RESULTS/logs/shard-I-of-N.log; Slurm's own messages (cancellations, time and memory
 # limits) go to its --output file, appended on requeue. The #SBATCH lines below are defaults;
 # options on the sbatch command line override them. Needs bash >= 4.2, no Slurm to run by hand:

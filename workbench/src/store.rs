@@ -12,13 +12,16 @@
 //! | `traces.csv` | convergence traces: one row per step of a traced query |
 //! | `prepare.csv` | one row per run, mode and task: preparation time and memory |
 //! | `prepare_trace.csv` | preparation traces (a hierarchy's build): one row per step and metric |
-//! | `tasks.csv` | the journal: one line per finished task, written after its data |
-//! | `status.json` | tasks planned and done; whether the files are complete and sorted |
+//! | `tasks.csv` | the journal: one line per finished task, written after its data, with its line count and checksum in each data file |
+//! | `status.json` | tasks planned and done (rewritten after every task); whether the files are complete and sorted |
+//! | `lock` | while a sweep writes the folder: the writer ([`crate::lock`]) |
 //!
 //! Writing: a task's rows are assembled in memory and appended to the data files under one lock,
-//! flushed, and only then is the task's journal line appended. Resuming: a task is done if and
-//! only if its journal line is complete; data lines of tasks not in the journal (a task killed
-//! mid-write) and a torn last line are dropped, then the remaining tasks run. When every task of
+//! flushed, and only then is the task's journal line appended, then `status.json` rewritten.
+//! Resuming: a task is done if and only if its journal line is complete; data lines of tasks not
+//! in the journal (a task killed mid-write) and a torn last line are dropped, the journal is
+//! checked against the data ([`crate::integrity`]: each task once, counts and checksums), then the
+//! remaining tasks run. When every task of
 //! the folder is done, each file is sorted by task (stably: within a task, rows keep the fixed
 //! order the task wrote them in), so the files are the same whatever the thread count or the
 //! interruptions — except for the columns of wall-clock measurements: `time_us` in `rows.csv` and
