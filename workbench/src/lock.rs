@@ -2,9 +2,10 @@
 //! number of jobs pointed at it (a job array submitted twice, a task resubmitted while the first
 //! attempt still runs).
 //!
-//! The lock is the file `lock` in the folder, created with `O_EXCL` (so exactly one of two
-//! writers starting together gets it) before the writer looks at the folder's plan, and holding
-//! who writes: host, pid, the pid's start time, the date, the Slurm job and array task. A second
+//! The lock is the file `lock` in the folder, created atomically with its content (a file of the
+//! writer's own hard-linked to that name, which fails if the name exists: exactly one of two
+//! writers starting together gets it, on NFS too) before the writer looks at the folder's plan,
+//! and holding who writes: host, pid, the pid's start time, the date, the Slurm job and array task. A second
 //! writer finding a live lock exits with one line naming the writer. The writer refreshes the
 //! file's modification time every [`REFRESH`] and deletes it when it ends; a lock left by a
 //! killed writer is *stale* and taken over when
@@ -131,55 +132,15 @@ impl WriterLock {
         let path = dir.join(LOCK);
         let me = Holder::me();
         let text = serde_json::to_string(&me).map_err(|e| e.to_string())? + "\n";
-        // Two rounds: the second follows the removal of a stale lock.
-        for _ in 0..2 {
-            match OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut f) => {
-                    f.write_all(text.as_bytes())
-                        .and_then(|()| f.sync_all())
-                        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-                    return Ok(WriterLock::start(path, me, f));
-                }
-                Err(e) if e.kind() == ErrorKind::AlreadyExists => {}
-                Err(e) => return Err(format!("cannot create {}: {e}", path.display())),
-            }
-            let found = std::fs::read_to_string(&path);
-            let holder: Option<Holder> = found
-                .as_ref()
-                .ok()
-                .and_then(|t| serde_json::from_str(t).ok());
-            let Some(holder) = holder else {
-                // Unreadable, or a writer between creating the file and writing it: only its
-                // age can tell.
-                if found.is_err() || age(&path).is_none_or(|a| a <= STALE_AFTER) {
-                    return Err(format!(
-                        "{} is being written by another graspbench (its lock file {} is {}); if no writer runs, delete the lock file",
-                        dir.display(),
-                        path.display(),
-                        if found.is_err() {
-                            "unreadable"
-                        } else {
-                            "being written"
-                        }
-                    ));
-                }
-                take_over(&path, found.as_deref().unwrap_or(""))?;
-                continue;
-            };
-            if !gone(&holder, &me, age(&path)) {
-                return Err(format!(
-                    "{} is being written by {} (lock file {}): one writer per results folder; wait for it, or delete the lock file if that writer is gone",
-                    dir.display(),
-                    holder.describe(),
-                    path.display()
-                ));
-            }
-            take_over(&path, found.as_deref().unwrap_or(""))?;
-        }
-        Err(format!(
-            "{}: another writer took the lock while a stale one was removed; try again",
-            dir.display()
-        ))
+        // The lock appears with its content: written to a file of this process's own, then
+        // hard-linked to the lock's name, which fails if the name exists (atomic, NFS included).
+        let mine = path.with_extension(format!("new-{}", std::process::id()));
+        let linked = File::create(&mine)
+            .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|()| f.sync_all()))
+            .map_err(|e| format!("cannot write {}: {e}", mine.display()))
+            .and_then(|()| link(dir, &path, &mine, &me));
+        let _ = std::fs::remove_file(&mine);
+        Ok(WriterLock::start(path, me, linked?))
     }
 
     fn start(path: PathBuf, me: Holder, file: File) -> WriterLock {
@@ -204,6 +165,55 @@ impl WriterLock {
             refresher,
         }
     }
+}
+
+/// Links `mine` (the new lock's content) to the lock's name `path` in `dir`, taking over a stale
+/// lock; returns the lock file opened for its refreshes.
+fn link(dir: &Path, path: &Path, mine: &Path, me: &Holder) -> Result<File, String> {
+    // Two rounds: the second follows the removal of a stale lock.
+    for _ in 0..2 {
+        match std::fs::hard_link(mine, path) {
+            Ok(()) => {
+                return OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .map_err(|e| format!("cannot open {}: {e}", path.display()));
+            }
+            Err(e) if e.kind() == ErrorKind::AlreadyExists => {}
+            Err(e) => return Err(format!("cannot create {}: {e}", path.display())),
+        }
+        let found = std::fs::read_to_string(path);
+        let holder: Option<Holder> = found
+            .as_ref()
+            .ok()
+            .and_then(|t| serde_json::from_str(t).ok());
+        let Some(holder) = holder else {
+            // Not a lock this graspbench can read (another version's, or damaged): only its
+            // age can tell whether a writer still refreshes it.
+            if found.is_err() || age(path).is_none_or(|a| a <= STALE_AFTER) {
+                return Err(format!(
+                    "{} is being written by another graspbench (its lock file {} is unreadable); if no writer runs, delete the lock file",
+                    dir.display(),
+                    path.display()
+                ));
+            }
+            take_over(path, found.as_deref().unwrap_or(""))?;
+            continue;
+        };
+        if !gone(&holder, me, age(path)) {
+            return Err(format!(
+                "{} is being written by {} (lock file {}): one writer per results folder; wait for it, or delete the lock file if that writer is gone",
+                dir.display(),
+                holder.describe(),
+                path.display()
+            ));
+        }
+        take_over(path, found.as_deref().unwrap_or(""))?;
+    }
+    Err(format!(
+        "{}: another writer took the lock while a stale one was removed; try again",
+        dir.display()
+    ))
 }
 
 /// Removes the stale lock at `path` whose text was `judged`: renamed to a name of this process's

@@ -196,6 +196,37 @@ fn two_writers_on_one_shard_folder_never_mix() {
         (status["done"].as_u64(), status["tasks"].as_u64()),
         (Some(3), Some(3))
     );
+
+    // While a writer holds the shard (a resume of the complete shard, held), merge refuses it.
+    let other = d.join("shard-2");
+    ok(&sweep(&config, &other, &["--shard", "2/2"]));
+    let release = d.join("release-2");
+    let held = spawn(&[
+        "sweep",
+        s(&config),
+        "--out",
+        s(&shard),
+        "--shard",
+        "1/2",
+        "--resume",
+        "--hold-lock-until",
+        s(&release),
+    ]);
+    while !shard.join("lock").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let merged = d.join("merged");
+    fails_with(
+        &merge(&merged, &[shard.clone(), other.clone()]),
+        &[
+            s(&shard),
+            "shard 1/2 is being written by pid",
+            "merge once it has ended",
+        ],
+    );
+    std::fs::write(&release, b"").unwrap();
+    ok(&held.wait_with_output().unwrap());
+    ok(&merge(&merged, &[shard, other]));
 }
 
 /// A killed shard merged: refused, naming the shard; resumed, then merged, equal to an unsharded
