@@ -834,26 +834,37 @@ impl PyVerification {
 /// ``forces`` ``(n, m, 3)``; ``tangential`` ``(n, m, 2)``; ``spins``, ``normal_forces`` ``(n, m)``.
 #[pyclass(frozen, name = "Batch", module = "graspforce")]
 pub struct PyBatch {
+    /// (n,) status codes, indices into ``graspforce.STATUS_NAMES``.
     #[pyo3(get)]
     status: Py<PyArray1<u8>>,
+    /// (n,) σ of the forces (NaN where none were returned).
     #[pyo3(get)]
     sigma: Py<PyArray1<f64>>,
+    /// (n,) certified lower bounds on σ* (NaN where none).
     #[pyo3(get)]
     lower: Py<PyArray1<f64>>,
+    /// (n,) certified upper bounds on σ* (NaN where none).
     #[pyo3(get)]
     upper: Py<PyArray1<f64>>,
+    /// (n,) iterations of the method.
     #[pyo3(get)]
     iterations: Py<PyArray1<i64>>,
+    /// (n,) wall time of each solve, seconds.
     #[pyo3(get)]
     time_s: Py<PyArray1<f64>>,
+    /// (n, 6) infeasibility directions (NaN rows for feasible wrenches).
     #[pyo3(get)]
     certificate: Py<PyArray2<f64>>,
+    /// (n, m, 3) object-frame contact forces.
     #[pyo3(get)]
     forces: Py<PyArray3<f64>>,
+    /// (n, m, 2) tangential components along each contact's tangents.
     #[pyo3(get)]
     tangential: Py<PyArray3<f64>>,
+    /// (n, m) spin moments about the normals.
     #[pyo3(get)]
     spins: Py<PyArray2<f64>>,
+    /// (n, m) normal forces.
     #[pyo3(get)]
     normal_forces: Py<PyArray2<f64>>,
 }
