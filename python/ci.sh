@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# The Python package's CI: a fresh venv with maturin, numpy and pytest from PyPI, one release
+# build of the extension (a wheel, installed into the venv), the tests and the example.
+#
+#   bash python/ci.sh            (from anywhere; `.ci/run` calls it last)
+#
+# The build shares the repository's target/ (set CARGO_TARGET_DIR to override), so the library
+# and its dependencies compiled by `cargo test --workspace --release` are reused where their
+# features agree.
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+repo="$(dirname "$here")"
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}"
+venv="$CARGO_TARGET_DIR/python-ci-venv"
+wheels="$CARGO_TARGET_DIR/python-ci-wheels"
+
+python3 -m venv --clear "$venv"
+"$venv/bin/python" -m pip install --quiet --upgrade pip
+"$venv/bin/python" -m pip install --quiet maturin numpy pytest
+rm -rf "$wheels"
+"$venv/bin/maturin" build --release --manifest-path "$here/Cargo.toml" \
+    --interpreter "$venv/bin/python" --out "$wheels" --compatibility linux
+"$venv/bin/python" -m pip install --quiet --no-deps "$wheels"/graspforce-*.whl
+
+cd "$here"
+"$venv/bin/python" -m pytest -q tests
+"$venv/bin/python" examples/trajectory.py
