@@ -15,7 +15,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::solver::{PySolver, Slot, lock, read_wrenches};
+use crate::solver::{PySolver, Slot, lock, pool, read_wrenches};
 use crate::solver_error;
 
 fn wrench_rows(wrenches: &Bound<'_, PyAny>) -> PyResult<Vec<Wrench>> {
@@ -55,7 +55,9 @@ pub fn rust_solve_loop(
     .map_err(solver_error)
 }
 
-/// Seconds of one batch of `wrenches` on `threads` threads, once per repeat.
+/// Seconds of one batch of `wrenches` on `threads` threads, once per repeat (the output
+/// `Vec<Solution>` is allocated before the first and reused, so from the second repeat on the
+/// batch allocates nothing, as a Rust control loop's would).
 #[pyfunction]
 #[pyo3(name = "_rust_batch")]
 pub fn rust_batch(
@@ -67,18 +69,20 @@ pub fn rust_batch(
 ) -> PyResult<Vec<f64>> {
     let ws = wrench_rows(wrenches)?;
     let this = solver.get();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
-        .build()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    if threads == 0 {
+        return Err(PyValueError::new_err("threads must be at least 1"));
+    }
+    // The same pool `solve_many` runs on (its threads already started).
+    let pool = pool(threads).map_err(PyValueError::new_err)?;
     py.detach(|| {
-        let workers: Vec<Mutex<Slot>> = this.take_workers(threads.max(1))?;
-        let mut out: Vec<Solution> = vec![Solution::with_status(Status::NumericalFailure); ws.len()];
+        let workers: Vec<Mutex<Slot>> = this.take_workers(threads)?;
+        let mut out: Vec<Solution> =
+            vec![Solution::with_status(Status::NumericalFailure); ws.len()];
         let mut seconds = Vec::with_capacity(repeats);
         let mut result = Ok(());
         for _ in 0..repeats {
             let start = Instant::now();
-            result = pool.install(|| {
+            let mut run = || {
                 out.par_chunks_mut(64)
                     .zip(ws.par_chunks(64))
                     .try_for_each(|(answers, chunk)| {
@@ -89,7 +93,11 @@ pub fn rust_batch(
                         }
                         Ok(())
                     })
-            });
+            };
+            result = match &pool {
+                Some(p) => p.install(&mut run),
+                None => run(),
+            };
             seconds.push(start.elapsed().as_secs_f64());
             std::hint::black_box(&out);
         }

@@ -26,7 +26,11 @@ fn float_array<'py>(
 }
 
 /// Rows of `width` numbers from an `(m, width)` array.
-fn rows<const W: usize>(py: Python<'_>, name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; W]>> {
+fn rows<const W: usize>(
+    py: Python<'_>,
+    name: &str,
+    value: &Bound<'_, PyAny>,
+) -> PyResult<Vec<[f64; W]>> {
     let array = float_array(py, name, value)?;
     let shape = array.shape().to_vec();
     if shape.len() != 2 || shape[1] != W {
@@ -44,7 +48,12 @@ fn rows<const W: usize>(py: Python<'_>, name: &str, value: &Bound<'_, PyAny>) ->
 }
 
 /// One number per contact from a scalar or an `(m,)` array.
-fn per_contact(py: Python<'_>, name: &str, value: &Bound<'_, PyAny>, m: usize) -> PyResult<Vec<f64>> {
+fn per_contact(
+    py: Python<'_>,
+    name: &str,
+    value: &Bound<'_, PyAny>,
+    m: usize,
+) -> PyResult<Vec<f64>> {
     let array = float_array(py, name, value)?;
     let shape = array.shape().to_vec();
     let view = array.readonly();
@@ -135,7 +144,9 @@ impl PyGrasp {
             None => vec![None; m],
         };
         let contacts = (0..m)
-            .map(|i| Contact::with_tangent(i, positions[i], normals[i], tangents[i], mu[i], mu_spin[i]))
+            .map(|i| {
+                Contact::with_tangent(i, positions[i], normals[i], tangents[i], mu[i], mu_spin[i])
+            })
             .collect::<Result<Vec<_>, _>>()
             .map_err(grasp_error)?;
         let mut grasp = Grasp::new(contacts).map_err(grasp_error)?;

@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use grasp_solvers::{ForceDistributor, Hierarchy, HierarchyMethod, SolverChoice, SolverKind, SupportOracle};
+use grasp_solvers::{
+    ForceDistributor, Hierarchy, HierarchyMethod, SolverChoice, SolverKind, SupportOracle,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -143,7 +145,10 @@ impl PyHierarchy {
     /// The settings it was built with (and queried with by default).
     #[getter]
     fn settings<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        from_json(py, &SolverChoice::Hierarchy(*self.inner.settings()).settings_json())
+        from_json(
+            py,
+            &SolverChoice::Hierarchy(*self.inner.settings()).settings_json(),
+        )
     }
 
     fn __repr__(&self) -> String {

@@ -95,7 +95,9 @@ fn to_json(key: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
         // JSON has no NaN or infinity; say so rather than let serde_json turn them into null.
         return serde_json::Number::from_f64(x)
             .map(Value::Number)
-            .ok_or_else(|| PyValueError::new_err(format!("setting {key} must be finite, got {x}")));
+            .ok_or_else(|| {
+                PyValueError::new_err(format!("setting {key} must be finite, got {x}"))
+            });
     }
     if value.is_instance_of::<PyString>() {
         return Ok(Value::String(value.extract()?));
@@ -104,7 +106,9 @@ fn to_json(key: &str, value: &Bound<'_, PyAny>) -> PyResult<serde_json::Value> {
     if let Ok(x) = value.extract::<f64>() {
         return serde_json::Number::from_f64(x)
             .map(Value::Number)
-            .ok_or_else(|| PyValueError::new_err(format!("setting {key} must be finite, got {x}")));
+            .ok_or_else(|| {
+                PyValueError::new_err(format!("setting {key} must be finite, got {x}"))
+            });
     }
     Err(PyTypeError::new_err(format!(
         "setting {key} must be a number, a bool, a string or None, got {}",
@@ -180,6 +184,11 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAGNITUDES", PyTuple::new(py, magnitudes)?)?;
     let statuses: Vec<&str> = STATUSES.iter().map(|s| s.name()).collect();
     m.add("STATUS_NAMES", PyTuple::new(py, statuses)?)?;
-    debug_assert!(STATUSES.iter().enumerate().all(|(i, s)| status_code(*s) as usize == i));
+    debug_assert!(
+        STATUSES
+            .iter()
+            .enumerate()
+            .all(|(i, s)| status_code(*s) as usize == i)
+    );
     Ok(())
 }

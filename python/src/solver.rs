@@ -11,13 +11,14 @@
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use grasp_solvers::{
-    ContactForce, ForceDistributor, Grasp, Hierarchy, HierarchyMethod, HierarchyPrepared,
-    HierarchySettings, LpInner, LpOuter, Magnitude, PreparedGrasp, RayShooting, Socp, Solution,
-    SolverChoice, SolverError, SolverKind, Status, SupportOracle, WrenchSet, Wrench, CommonSettings, verify,
+    CommonSettings, ContactForce, ForceDistributor, Grasp, Hierarchy, HierarchyMethod,
+    HierarchyPrepared, HierarchySettings, LpInner, LpOuter, Magnitude, PreparedGrasp, RayShooting,
+    Socp, Solution, SolverChoice, SolverError, SolverKind, Status, SupportOracle, Wrench,
+    WrenchSet, verify,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods, PyUntypedArray,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray,
     PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -158,7 +159,9 @@ pub(crate) fn read_wrench(value: &Bound<'_, PyAny>) -> PyResult<Wrench> {
         )));
     }
     let w: [f64; 6] = value.extract().map_err(|_| {
-        PyTypeError::new_err("wrench must be 6 numbers (a float64 array of shape (6,) or a sequence)")
+        PyTypeError::new_err(
+            "wrench must be 6 numbers (a float64 array of shape (6,) or a sequence)",
+        )
     })?;
     Ok(Wrench::from(w))
 }
@@ -205,9 +208,7 @@ pub(crate) fn read_wrenches<'py>(
     if !array.is_c_contiguous() {
         return Err(not_contiguous("wrenches"));
     }
-    let array = array.cast_into::<PyArrayDyn<f64>>()?;
-    let array = array.cast_into::<PyArray2<f64>>().map_err(|e| PyErr::from(e))?;
-    Ok(array.readonly())
+    Ok(array.cast_into::<PyArray2<f64>>()?.readonly())
 }
 
 /// The library's error for a non-finite wrench, naming the row.
@@ -300,7 +301,8 @@ impl<'a> Rows<'a> {
         self.upper[j] = out.upper_bound.unwrap_or(f64::NAN);
         self.iterations[j] = out.iterations as i64;
         self.time_s[j] = out.time_us * 1e-6;
-        self.certificate[6 * j..6 * j + 6].copy_from_slice(&out.certificate.unwrap_or([f64::NAN; 6]));
+        self.certificate[6 * j..6 * j + 6]
+            .copy_from_slice(&out.certificate.unwrap_or([f64::NAN; 6]));
         let has_forces = out.contacts.len() == m;
         for i in 0..m {
             let k = j * m + i;
@@ -349,9 +351,7 @@ fn solve_rows(
     let Slot { prepared, out } = &mut *slot;
     for j in 0..n {
         let w = Wrench::from_column_slice(&ws[6 * j..6 * j + 6]);
-        prepared
-            .solve_into(&w, out)
-            .map_err(|e| (offset + j, e))?;
+        prepared.solve_into(&w, out).map_err(|e| (offset + j, e))?;
         rows.write(j, out);
     }
     Ok(())
@@ -359,7 +359,7 @@ fn solve_rows(
 
 /// The rayon pool of `threads` threads (the global pool when that is its size), built once per
 /// size and kept.
-fn pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>, String> {
+pub(crate) fn pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>, String> {
     static POOLS: OnceLock<Mutex<Vec<Arc<rayon::ThreadPool>>>> = OnceLock::new();
     if threads == rayon::current_num_threads() {
         return Ok(None);
@@ -403,7 +403,10 @@ impl PySolver {
             spare.drain(keep..).collect()
         };
         while taken.len() < k {
-            let p = self.source.prepare(false)?.expect("a cold preparation always exists");
+            let p = self
+                .source
+                .prepare(false)?
+                .expect("a cold preparation always exists");
             taken.push(Slot::new(p));
         }
         Ok(taken.into_iter().map(Mutex::new).collect())
@@ -411,7 +414,11 @@ impl PySolver {
 
     pub(crate) fn give_back(&self, workers: Vec<Mutex<Slot>>) {
         let mut spare = lock(&self.spare);
-        spare.extend(workers.into_iter().map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())));
+        spare.extend(
+            workers
+                .into_iter()
+                .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())),
+        );
     }
 }
 
@@ -432,13 +439,19 @@ impl PySolver {
         let w = read_wrench(wrench)?;
         let this = slf.get();
         let solved = |slot: &mut Slot| -> PyResult<PySolution> {
-            slot.prepared.solve_into(&w, &mut slot.out).map_err(solver_error)?;
+            slot.prepared
+                .solve_into(&w, &mut slot.out)
+                .map_err(solver_error)?;
             Ok(PySolution::new(&slot.out, &w, slf.clone().unbind()))
         };
         if warm && this.source.choice().warm_started().is_some() {
             let mut guard = lock(&this.warm);
             if guard.is_none() {
-                let p = this.source.prepare(true).map_err(solver_error)?.expect("has a warm start");
+                let p = this
+                    .source
+                    .prepare(true)
+                    .map_err(solver_error)?
+                    .expect("has a warm start");
                 *guard = Some(Slot::new(p));
             }
             return solved(guard.as_mut().expect("set above"));
@@ -500,7 +513,9 @@ impl PySolver {
             };
             let result = py.detach(|| -> Result<(), (usize, SolverError)> {
                 let k = threads.min(n.div_ceil(CHUNK)).max(1);
-                let workers = this.take_workers(if k == 1 { 1 } else { threads }).map_err(|e| (0, e))?;
+                let workers = this
+                    .take_workers(if k == 1 { 1 } else { threads })
+                    .map_err(|e| (0, e))?;
                 let result = match (&pool, k) {
                     (_, 1) => solve_rows(ws, rows, 0, &workers[..1]),
                     (Some(p), _) => p.install(|| solve_rows(ws, rows, 0, &workers)),
@@ -627,7 +642,11 @@ impl PySolution {
         }
     }
 
-    fn per_contact(&self, py: Python<'_>, f: impl Fn(&ContactForce) -> f64) -> Option<Py<PyArray1<f64>>> {
+    fn per_contact(
+        &self,
+        py: Python<'_>,
+        f: impl Fn(&ContactForce) -> f64,
+    ) -> Option<Py<PyArray1<f64>>> {
         if self.contacts.is_empty() {
             return None;
         }
@@ -730,7 +749,8 @@ impl PySolution {
     /// For an infeasible wrench: ``(6,)`` direction ``u`` with ``h_W(u) ≈ 0 < uᵀd``; else ``None``.
     #[getter]
     fn certificate(&self, py: Python<'_>) -> Option<Py<PyArray1<f64>>> {
-        self.certificate.map(|u| PyArray1::from_slice(py, &u).unbind())
+        self.certificate
+            .map(|u| PyArray1::from_slice(py, &u).unbind())
     }
 
     /// The wrench answered.
@@ -929,7 +949,10 @@ pub fn prepare(
 ) -> PyResult<PySolver> {
     let mut table = settings_table(settings)?;
     if let Some(t) = tolerance {
-        table.insert("tolerance".into(), crate::to_json("tolerance", &t.into_pyobject(py)?.into_any())?);
+        table.insert(
+            "tolerance".into(),
+            crate::to_json("tolerance", &t.into_pyobject(py)?.into_any())?,
+        );
     }
     let kind = parse_method(method.unwrap_or(SolverKind::Hierarchy.name()))?;
     let g: Arc<Grasp> = Arc::clone(&grasp.get().inner);
@@ -960,11 +983,13 @@ pub fn prepare(
         };
         merged.extend(table);
         let SolverChoice::Hierarchy(s) =
-            SolverChoice::with_settings(kind, serde_json::Value::Object(merged)).map_err(solver_error)?
+            SolverChoice::with_settings(kind, serde_json::Value::Object(merged))
+                .map_err(solver_error)?
         else {
             unreachable!("a hierarchy's settings make a hierarchy")
         };
-        let first: Prepared = Box::new(HierarchyPrepared::new(Arc::clone(&h), s).map_err(solver_error)?);
+        let first: Prepared =
+            Box::new(HierarchyPrepared::new(Arc::clone(&h), s).map_err(solver_error)?);
         let source = Source::Hierarchy {
             hierarchy: h,
             settings: s,
@@ -972,8 +997,8 @@ pub fn prepare(
         return Ok(PySolver::new(py, grasp.clone().unbind(), source, first));
     }
     let magnitude = parse_magnitude(magnitude.unwrap_or(Magnitude::NormalSum.name()))?;
-    let choice =
-        SolverChoice::with_settings(kind, serde_json::Value::Object(table)).map_err(solver_error)?;
+    let choice = SolverChoice::with_settings(kind, serde_json::Value::Object(table))
+        .map_err(solver_error)?;
     let (source, first) = py
         .detach(|| -> Result<(Source, Prepared), SolverError> {
             if let SolverChoice::Hierarchy(s) = choice {
