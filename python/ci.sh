@@ -4,9 +4,10 @@
 #
 #   bash python/ci.sh            (from anywhere; `.ci/run` calls it last)
 #
-# The build shares the repository's target/ (set CARGO_TARGET_DIR to override), so the library
-# and its dependencies compiled by `cargo test --workspace --release` are reused where their
-# features agree.
+# The build goes to the repository's target/ (set CARGO_TARGET_DIR to override), beside the
+# workspace's; python/ is its own workspace, so the library and its dependencies are compiled once
+# more for it (a few minutes on two cores), and only that once: maturin builds the wheel, pip
+# installs the wheel without building.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 repo="$(dirname "$here")"

@@ -41,6 +41,10 @@ def wrenches(n, seed):
     return np.ascontiguousarray(rng.standard_normal((n, 6)))
 
 
+def quartiles(values):
+    return statistics.quantiles(values, n=4, method="inclusive")
+
+
 def python_loop(solver, rows):
     solve = solver.solve
     start = time.perf_counter()
@@ -67,8 +71,8 @@ def overhead(label, solver, n, repeats):
         "python_us_median": statistics.median(py) * 1e6,
         "rust_us_median": statistics.median(rust) * 1e6,
         "overhead_us_median": statistics.median(diff) * 1e6,
-        "overhead_us_min": min(diff) * 1e6,
-        "overhead_us_max": max(diff) * 1e6,
+        "overhead_us_p25": quartiles(diff)[0] * 1e6,
+        "overhead_us_p75": quartiles(diff)[2] * 1e6,
     }
 
 
@@ -94,8 +98,8 @@ def batch(label, solver, n, threads, repeats):
         "rust_ms_median": statistics.median(rust) * 1e3,
         "ratio_median": statistics.median(ratio),
         "ratio_of_medians": statistics.median(py) / statistics.median(rust),
-        "ratio_min": min(ratio),
-        "ratio_max": max(ratio),
+        "ratio_p25": quartiles(ratio)[0],
+        "ratio_p75": quartiles(ratio)[2],
     }
 
 
@@ -241,20 +245,20 @@ def main():
 
 def summary(r):
     lines = ["## solve overhead (per call, medians over repeats)", ""]
-    lines.append("| method | wrenches | Python solve µs | Rust solve_into µs | overhead µs (median) | min | max |")
+    lines.append("| method | wrenches | Python solve µs | Rust solve_into µs | overhead µs (median) | p25 | p75 |")
     lines.append("|---|---:|---:|---:|---:|---:|---:|")
     for o in r["overhead"]:
         lines.append(
             f"| {o['method']} | {o['wrenches']} | {o['python_us_median']:.2f} | {o['rust_us_median']:.2f} | "
-            f"{o['overhead_us_median']:.3f} | {o['overhead_us_min']:.3f} | {o['overhead_us_max']:.3f} |"
+            f"{o['overhead_us_median']:.3f} | {o['overhead_us_p25']:.3f} | {o['overhead_us_p75']:.3f} |"
         )
     lines += ["", "## solve_many against the Rust batch (10,000 wrenches)", ""]
-    lines.append("| method | threads | Python solve_many ms | Rust batch ms | ratio (median of pairs) | min | max |")
+    lines.append("| method | threads | Python solve_many ms | Rust batch ms | ratio (median of pairs) | p25 | p75 |")
     lines.append("|---|---:|---:|---:|---:|---:|---:|")
     for b in r["batch"]:
         lines.append(
             f"| {b['method']} | {b['threads']} | {b['python_ms_median']:.2f} | {b['rust_ms_median']:.2f} | "
-            f"{b['ratio_median']:.3f} | {b['ratio_min']:.3f} | {b['ratio_max']:.3f} |"
+            f"{b['ratio_median']:.3f} | {b['ratio_p25']:.3f} | {b['ratio_p75']:.3f} |"
         )
     if "cvxpy" in r:
         c = r["cvxpy"]

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Regenerates this folder: a benchmark venv of its own (maturin, numpy and cvxpy from PyPI; cvxpy
 # is not a dependency of the package), one release build of python/, then python/bench/bench.py
-# writing results.json here and printing the tables of README.md.
+# run RUNS times (default 2; the machine is shared and noisy), each into run-K/ (results.json and
+# summary.md, the tables README.md quotes).
 #
 #   bash results/2026-12-17-python/run.sh [--quick]
 set -euo pipefail
@@ -27,5 +28,8 @@ rm -rf "$wheels"
     echo "cores: $(nproc)"
     echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 } > "$here/machine.txt"
-"$venv/bin/python" "$repo/python/bench/bench.py" --out "$here" "$@" | tee "$here/summary.md"
-echo "load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$here/machine.txt"
+for k in $(seq 1 "${RUNS:-2}"); do
+    "$venv/bin/python" "$repo/python/bench/bench.py" --out "$here/run-$k" "$@" | tee "$here/run-$k/summary.md.tmp"
+    mv "$here/run-$k/summary.md.tmp" "$here/run-$k/summary.md"
+    echo "load average after run $k: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$here/machine.txt"
+done
