@@ -29,6 +29,7 @@ rm -rf "$wheels"
     echo "load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 } > "$here/machine.txt"
 for k in $(seq 1 "${RUNS:-2}"); do
+    mkdir -p "$here/run-$k"
     "$venv/bin/python" "$repo/python/bench/bench.py" --out "$here/run-$k" "$@" | tee "$here/run-$k/summary.md.tmp"
     mv "$here/run-$k/summary.md.tmp" "$here/run-$k/summary.md"
     echo "load average after run $k: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$here/machine.txt"
