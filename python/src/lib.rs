@@ -170,7 +170,7 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<grasp::PyGrasp>()?;
     m.add_class::<solver::PySolver>()?;
-    m.add_class::<solver::PyResult_>()?;
+    m.add_class::<solver::PySolution>()?;
     m.add_class::<solver::PyBatch>()?;
     m.add_class::<solver::PyVerification>()?;
     m.add_class::<hierarchy::PyHierarchy>()?;

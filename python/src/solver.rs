@@ -125,7 +125,8 @@ impl Source {
 /// Made by ``graspforce.prepare``. ``solve(wrench)`` answers one wrench, ``solve(wrench,
 /// warm=True)`` answers the next wrench of a trajectory starting from the previous warm answer,
 /// ``solve_many(wrenches)`` answers an ``(n, 6)`` array on worker threads with the GIL released.
-/// A solver may be shared by several Python threads.
+/// A solver may be shared by several Python threads (``solve`` holds the GIL for its one call;
+/// threads sharing ``warm=True`` share one trajectory, which changes only its speed).
 #[pyclass(frozen, name = "Solver", module = "graspforce")]
 pub struct PySolver {
     pub(crate) source: Source,
@@ -380,9 +381,8 @@ pub(crate) fn pool(threads: usize) -> Result<Option<Arc<rayon::ThreadPool>>, Str
 }
 
 impl PySolver {
-    fn new(py: Python<'_>, grasp: Py<PyGrasp>, source: Source, first: Prepared) -> PySolver {
+    fn new(grasp: Py<PyGrasp>, source: Source, first: Prepared) -> PySolver {
         let set = first.wrench_set().clone();
-        let _ = py;
         PySolver {
             source,
             set,
@@ -619,8 +619,6 @@ pub struct PySolution {
     solver: Py<PySolver>,
     forces: PyOnceLock<Py<PyArray2<f64>>>,
 }
-
-pub(crate) use PySolution as PyResult_;
 
 impl PySolution {
     fn new(out: &Solution, w: &Wrench, solver: Py<PySolver>) -> PySolution {
@@ -917,7 +915,10 @@ impl PyBatch {
     fn __repr__(&self, py: Python<'_>) -> String {
         let status = self.status.bind(py).readonly();
         let status = status.as_slice().unwrap_or(&[]);
-        let solved = status.iter().filter(|&&s| s <= 1).count();
+        let solved = status
+            .iter()
+            .filter(|&&code| crate::STATUSES[code as usize].is_solved())
+            .count();
         format!("Batch(n={}, solved={solved})", status.len())
     }
 }
@@ -994,7 +995,7 @@ pub fn prepare(
             hierarchy: h,
             settings: s,
         };
-        return Ok(PySolver::new(py, grasp.clone().unbind(), source, first));
+        return Ok(PySolver::new(grasp.clone().unbind(), source, first));
     }
     let magnitude = parse_magnitude(magnitude.unwrap_or(Magnitude::NormalSum.name()))?;
     let choice = SolverChoice::with_settings(kind, serde_json::Value::Object(table))
@@ -1020,7 +1021,7 @@ pub fn prepare(
             ))
         })
         .map_err(solver_error)?;
-    Ok(PySolver::new(py, grasp.clone().unbind(), source, first))
+    Ok(PySolver::new(grasp.clone().unbind(), source, first))
 }
 
 /// Every setting of ``method`` with its default, keyed as ``prepare`` takes them.
