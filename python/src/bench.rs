@@ -7,7 +7,6 @@
 //!   `Vec<Solution>` the caller owns, each chunk on its thread's prepared copy (copies prepared
 //!   before the clock starts, as `solve_many`'s are kept across calls).
 
-use std::sync::Mutex;
 use std::time::Instant;
 
 use grasp_solvers::{Solution, Status, Wrench};
@@ -75,7 +74,7 @@ pub fn rust_batch(
     // The same pool `solve_many` runs on (its threads already started).
     let pool = pool(threads).map_err(PyValueError::new_err)?;
     py.detach(|| {
-        let workers: Vec<Mutex<Slot>> = this.take_workers(threads)?;
+        let workers = this.take_workers(threads)?;
         let mut out: Vec<Solution> =
             vec![Solution::with_status(Status::NumericalFailure); ws.len()];
         let mut seconds = Vec::with_capacity(repeats);

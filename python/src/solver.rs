@@ -48,6 +48,9 @@ impl Slot {
     }
 }
 
+/// One prepared copy per worker thread of a batch, each behind its own (uncontended) mutex.
+pub(crate) type Workers = Vec<Mutex<Slot>>;
+
 /// Locks a mutex whose holder may have panicked (a panic in a solver reaches Python as
 /// `PanicException`; the solver's scratch stays usable, every solve overwrites it).
 pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
@@ -135,8 +138,9 @@ pub struct PySolver {
     hierarchy: PyOnceLock<Py<PyHierarchy>>,
     pub(crate) cold: Mutex<Slot>,
     warm: Mutex<Option<Slot>>,
-    /// Prepared copies for `solve_many`'s workers, taken for a call and given back after it.
-    pub(crate) spare: Mutex<Vec<Slot>>,
+    /// Sets of prepared copies for `solve_many`'s workers, one set taken for a call and given
+    /// back after it (several when several Python threads run batches at once).
+    pub(crate) spare: Mutex<Vec<Workers>>,
 }
 
 /// A wrench from a float64 array of 6 (C-contiguous) or any sequence of 6 numbers.
@@ -394,31 +398,30 @@ impl PySolver {
         }
     }
 
-    /// Takes `k` prepared copies from the free list, preparing what is missing (called with the
-    /// GIL released: preparing a method can take milliseconds).
-    pub(crate) fn take_workers(&self, k: usize) -> Result<Vec<Mutex<Slot>>, SolverError> {
-        let mut taken: Vec<Slot> = {
+    /// A set of `k` prepared copies for one batch: a kept set of that size when one is free
+    /// (so that a batch in steady state allocates nothing but its output arrays), else a new one
+    /// (called with the GIL released: preparing a method can take milliseconds).
+    pub(crate) fn take_workers(&self, k: usize) -> Result<Workers, SolverError> {
+        {
             let mut spare = lock(&self.spare);
-            let keep = spare.len().saturating_sub(k);
-            spare.drain(keep..).collect()
-        };
-        while taken.len() < k {
-            let p = self
-                .source
-                .prepare(false)?
-                .expect("a cold preparation always exists");
-            taken.push(Slot::new(p));
+            if let Some(i) = spare.iter().position(|set| set.len() == k) {
+                return Ok(spare.swap_remove(i));
+            }
         }
-        Ok(taken.into_iter().map(Mutex::new).collect())
+        (0..k)
+            .map(|_| {
+                let p = self
+                    .source
+                    .prepare(false)?
+                    .expect("a cold preparation always exists");
+                Ok(Mutex::new(Slot::new(p)))
+            })
+            .collect()
     }
 
-    pub(crate) fn give_back(&self, workers: Vec<Mutex<Slot>>) {
-        let mut spare = lock(&self.spare);
-        spare.extend(
-            workers
-                .into_iter()
-                .map(|m| m.into_inner().unwrap_or_else(|e| e.into_inner())),
-        );
+    /// Keeps a set of workers for the next batch.
+    pub(crate) fn give_back(&self, workers: Workers) {
+        lock(&self.spare).push(workers);
     }
 }
 
@@ -934,9 +937,10 @@ impl PyBatch {
 /// table (``graspforce.default_settings(method)`` lists them with their defaults): an unknown
 /// name or a value out of range raises ``ValueError`` with the library's message.
 ///
-/// ``method="hierarchy"`` builds the polytope hierarchy here (seconds for the default ε); pass a
-/// built or loaded ``Hierarchy`` as ``hierarchy=`` to share one, in which case ``settings`` set its
-/// query (tolerance, locator, refinement) and the build settings it was made with stay.
+/// ``method="hierarchy"`` builds the polytope hierarchy here (0.1–1 s for four contacts at the
+/// default ε, the GIL released); pass a built or loaded ``Hierarchy`` as ``hierarchy=`` to share
+/// one, in which case ``settings`` set its query (tolerance, locator, refinement) and the build
+/// settings it was made with stay.
 #[pyfunction]
 #[pyo3(signature = (grasp, magnitude = None, method = None, tolerance = None, hierarchy = None, **settings))]
 pub fn prepare(
