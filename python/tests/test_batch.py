@@ -2,6 +2,7 @@
 from Python threads."""
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -163,8 +164,11 @@ def test_two_python_threads_share_one_solver(four, method):
                 assert item.sigma == expected[k].sigma[k]
 
 
-def test_solve_many_releases_the_gil(four, four_hierarchy):
-    # While one thread is inside a long solve_many, another keeps running Python code.
+def test_solve_many_releases_the_gil(four):
+    # While one thread is inside a long solve_many, another runs Python code. Only the middle half
+    # of the call counts: a forced GIL switch (every sys.getswitchinterval(), 5 ms) just before
+    # or after the native call could otherwise let the other thread run even if the call held
+    # the GIL throughout.
     solver = gf.prepare(four, method="socp")
     wrenches = random_wrenches(3000, seed=9)
     ticks = []
@@ -172,15 +176,17 @@ def test_solve_many_releases_the_gil(four, four_hierarchy):
 
     def count():
         while not done.is_set():
-            ticks.append(1)
+            ticks.append(time.perf_counter())
 
     counter = threading.Thread(target=count)
     counter.start()
     try:
-        before = len(ticks)
+        t0 = time.perf_counter()
         solver.solve_many(wrenches, threads=1)
-        during = len(ticks) - before
+        t1 = time.perf_counter()
     finally:
         done.set()
         counter.join()
-    assert during > 1000, during
+    lo, hi = t0 + (t1 - t0) / 4, t1 - (t1 - t0) / 4
+    inside = sum(lo <= t <= hi for t in ticks)
+    assert inside > 100, (inside, len(ticks), t1 - t0)
