@@ -49,7 +49,7 @@ def assert_batch_equals_loop(solver, wrenches, batch):
 def test_solve_many_equals_a_loop_of_solve(four, method):
     solver = gf.prepare(four, method=method)
     wrenches = random_wrenches(300, seed=11)  # several chunks per thread
-    for threads in (1, 2, None):
+    for threads in (1, 2, 3, None):  # 3: a pool of its own, more threads than cores
         batch = solver.solve_many(wrenches, threads=threads)
         assert_batch_equals_loop(solver, wrenches, batch)
 

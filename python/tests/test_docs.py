@@ -53,3 +53,10 @@ def test_stubs_cover_every_public_name():
             }
             missing = set(public_members(obj)) - stubbed
             assert not missing, (name, missing)
+
+
+def test_module_doctest():
+    import doctest
+
+    failures, tried = doctest.testmod(gf, verbose=False)
+    assert tried > 0 and failures == 0
