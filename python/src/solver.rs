@@ -514,11 +514,12 @@ impl PySolver {
                 spins: spins.as_slice_mut()?,
                 normal_forces: normal_forces.as_slice_mut()?,
             };
-            let result = py.detach(|| -> Result<(), (usize, SolverError)> {
+            let result = py.detach(|| -> Result<(), (Option<usize>, SolverError)> {
                 let k = threads.min(n.div_ceil(CHUNK)).max(1);
+                // A preparation that fails names no row.
                 let workers = this
                     .take_workers(if k == 1 { 1 } else { threads })
-                    .map_err(|e| (0, e))?;
+                    .map_err(|e| (None, e))?;
                 let result = match (&pool, k) {
                     (_, 1) => solve_rows(ws, rows, 0, &workers[..1]),
                     (Some(p), _) => p.install(|| solve_rows(ws, rows, 0, &workers)),
@@ -526,9 +527,12 @@ impl PySolver {
                     (None, _) => solve_rows(ws, rows, 0, &workers),
                 };
                 this.give_back(workers);
-                result
+                result.map_err(|(j, e)| (Some(j), e))
             });
-            result.map_err(|(j, e)| PyValueError::new_err(format!("wrenches[{j}]: {e}")))?;
+            result.map_err(|(row, e)| match row {
+                Some(j) => PyValueError::new_err(format!("wrenches[{j}]: {e}")),
+                None => solver_error(e),
+            })?;
         }
         Ok(batch)
     }
