@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The Python package's CI: a fresh venv with maturin, numpy and pytest from PyPI, one release
-# build of the extension (a wheel, installed into the venv), the tests and the example.
+# build of the extension (a wheel, installed into the venv), the example and the tests.
 #
 #   bash python/ci.sh            (from anywhere; `.ci/run` calls it last)
 #
@@ -24,5 +24,6 @@ rm -rf "$wheels"
 "$venv/bin/python" -m pip install --quiet --no-deps "$wheels"/graspforce-*.whl
 
 cd "$here"
-"$venv/bin/python" -m pytest -q tests
 "$venv/bin/python" examples/trajectory.py
+# Last, so that pytest's summary closes the CI log.
+"$venv/bin/python" -m pytest -q tests
