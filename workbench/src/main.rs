@@ -14,22 +14,20 @@
 mod bench;
 mod build;
 mod cli;
-mod config;
-mod dataset;
+mod data;
 mod draw;
-mod generate;
-mod merge;
 mod plot;
-mod provenance;
-mod reference;
 mod report;
 mod reproduce;
+mod results;
 mod solve;
 mod stats;
-mod store;
 mod sweep;
 mod table;
-mod trace;
+
+use data::{dataset, generate};
+use results::{provenance, store};
+use sweep::{config, merge, reference, trace};
 
 // Counts heap allocations per thread (allocation_counter's global allocator): the sweep measures
 // the memory a prepared solver holds with it.

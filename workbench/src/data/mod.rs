@@ -1,0 +1,4 @@
+//! Datasets of grasps and queries, and their generator.
+
+pub mod dataset;
+pub mod generate;
