@@ -17,8 +17,11 @@ use std::path::Path;
 
 use crate::cli::ReportArgs;
 use crate::provenance::Provenance;
+use crate::results::Results;
+use crate::results::rows::{PrepareRecord, QueryKind, Row, RowStatus};
 use crate::stats::{max, median, quantile};
-use crate::store::{self, PrepareRecord, Row};
+use crate::store;
+use grasp_solvers::{Magnitude, Status};
 
 /// One line of the report.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -89,10 +92,6 @@ fn fixed(x: f64, digits: usize) -> String {
     }
 }
 
-fn is_success(status: &str) -> bool {
-    status == "solved" || status == "reduced-accuracy"
-}
-
 fn line(
     magnitude: &str,
     query_kind: &str,
@@ -101,16 +100,16 @@ fn line(
     prepares: &[&PrepareRecord],
 ) -> Line {
     let n = rows.len();
-    let ok: Vec<&&Row> = rows.iter().filter(|r| is_success(&r.status)).collect();
+    let ok: Vec<&&Row> = rows.iter().filter(|r| r.status.is_success()).collect();
     let mut failures: BTreeMap<&str, usize> = BTreeMap::new();
-    for r in rows.iter().filter(|r| !is_success(&r.status)) {
-        *failures.entry(r.status.as_str()).or_default() += 1;
+    for r in rows.iter().filter(|r| !r.status.is_success()) {
+        *failures.entry(r.status.name()).or_default() += 1;
     }
     let mut errors: Vec<f64> = ok.iter().filter_map(|r| r.rel_error).collect();
     let mut gaps: Vec<f64> = ok.iter().filter_map(|r| r.gap).collect();
     let mut times: Vec<f64> = rows
         .iter()
-        .filter(|r| r.status != "prepare-failed")
+        .filter(|r| r.status != RowStatus::PrepareFailed)
         .map(|r| r.time_us)
         .collect();
     let mut iterations: Vec<f64> = rows.iter().map(|r| r.iterations as f64).collect();
@@ -123,20 +122,23 @@ fn line(
         .iter()
         .map(|p| p.peak_bytes as f64 / 1024.0)
         .collect();
-    let mut modes: Vec<&str> = rows.iter().map(|r| r.mode.as_str()).collect();
+    let mut modes: Vec<&str> = rows.iter().map(|r| r.mode.name()).collect();
     modes.sort();
     modes.dedup();
     Line {
         magnitude: magnitude.into(),
         query_kind: query_kind.into(),
         run: run.into(),
-        solver: rows.first().map(|r| r.solver.clone()).unwrap_or_default(),
+        solver: rows
+            .first()
+            .map(|r| r.solver.name().to_string())
+            .unwrap_or_default(),
         mode: modes.join("+"),
         queries: n,
         success_rate: ok.len() as f64 / n.max(1) as f64,
         reduced_accuracy: rows
             .iter()
-            .filter(|r| r.status == "reduced-accuracy")
+            .filter(|r| r.status == RowStatus::Solver(Status::ReducedAccuracy))
             .count(),
         failures: failures
             .iter()
@@ -162,19 +164,13 @@ fn line(
 
 /// The report of a results folder: its lines and the Markdown text.
 pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), String> {
-    let plan = store::read_json(&dir.join(store::PLAN))?;
+    let results = Results::load(dir)?;
+    let plan = &results.plan;
     let status = store::read_status(dir)?;
-    let rows: Vec<Row> = store::read_csv(&dir.join(store::ROWS))?;
-    let prepares: Vec<PrepareRecord> = store::read_csv(&dir.join(store::PREPARE))?;
+    let rows = &results.rows;
+    let prepares = &results.prepares;
     let provenance = Provenance::load(&dir.join(store::PROVENANCE)).ok();
-    let runs: Vec<String> = plan["runs"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|r| r["label"].as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
+    let runs: Vec<String> = plan.runs.iter().map(|r| r.label.clone()).collect();
     if runs.is_empty() {
         return Err(format!(
             "{}: the plan lists no runs",
@@ -183,10 +179,7 @@ pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), 
     }
     let baseline = match baseline {
         Some(b) => b.to_string(),
-        None => plan["baseline"]
-            .as_str()
-            .map(String::from)
-            .unwrap_or_else(|| runs[0].clone()),
+        None => plan.baseline.clone().unwrap_or_else(|| runs[0].clone()),
     };
     if !runs.contains(&baseline) {
         return Err(format!(
@@ -194,40 +187,31 @@ pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), 
             runs.join(", ")
         ));
     }
-    let magnitudes: Vec<String> = plan["magnitudes"]
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|m| m.as_str().map(String::from))
-                .collect()
-        })
-        .unwrap_or_default();
-    let kinds = ["directions", "tasks", "trajectories"];
+    // `None`: every magnitude (`all` in the report).
+    let scopes = std::iter::once(None).chain(plan.magnitudes.iter().copied().map(Some));
+    let in_scope = |scope: Option<Magnitude>, m: Magnitude| scope.is_none_or(|s| s == m);
 
     let mut lines = Vec::new();
-    for scope in std::iter::once("all".to_string()).chain(magnitudes.iter().cloned()) {
-        for kind in kinds {
+    for scope in scopes {
+        let scope_name = scope.map_or("all", Magnitude::name);
+        for kind in QueryKind::ALL {
             let mut group: Vec<Line> = Vec::new();
             for run in &runs {
                 let selected: Vec<&Row> = rows
                     .iter()
                     .filter(|r| {
-                        &r.run == run
-                            && r.query_kind == kind
-                            && (scope == "all" || r.magnitude == scope)
+                        &r.run == run && r.query_kind == kind && in_scope(scope, r.magnitude)
                     })
                     .collect();
                 if selected.is_empty() {
                     continue;
                 }
-                let mode = selected[0].mode.clone();
+                let mode = selected[0].mode;
                 let preps: Vec<&PrepareRecord> = prepares
                     .iter()
-                    .filter(|p| {
-                        &p.run == run && p.mode == mode && (scope == "all" || p.magnitude == scope)
-                    })
+                    .filter(|p| &p.run == run && p.mode == mode && in_scope(scope, p.magnitude))
                     .collect();
-                group.push(line(&scope, kind, run, &selected, &preps));
+                group.push(line(scope_name, kind.name(), run, &selected, &preps));
             }
             if let Some(base) = group
                 .iter()
@@ -243,9 +227,9 @@ pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), 
     }
 
     let mut md = String::new();
-    let name = plan["name"].as_str().unwrap_or("sweep");
+    let name = &plan.name;
     let _ = writeln!(md, "# Sweep report: {name}\n");
-    if let Some(d) = plan["description"].as_str().filter(|d| !d.is_empty()) {
+    if let Some(d) = Some(&plan.description).filter(|d| !d.is_empty()) {
         let _ = writeln!(md, "{d}\n");
     }
     if !status.complete {
@@ -268,7 +252,8 @@ pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), 
         "{} rows from {} tasks; reference: SOCP at tolerance {} cross-checked against ray shooting's certified interval — {} rows without σ* (reference failed), {} rows whose σ* lies outside that interval. Baseline for time ratios: `{baseline}`.\n",
         rows.len(),
         status.done,
-        plan["reference"]["tolerance"],
+        // As JSON writes it (`1e-10`), as the report always has.
+        serde_json::Value::from(plan.reference.tolerance),
         failed_refs,
         disagreeing
     );

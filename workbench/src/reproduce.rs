@@ -24,11 +24,15 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::cli::{ReproduceArgs, SweepArgs};
-use crate::plot::data::{Results, RunInfo, point, success};
+use crate::plot::data::point;
 use crate::plot::figures::{self, short};
 use crate::plot::{self, Written};
 use crate::provenance::Provenance;
+use crate::results::Results;
+use crate::results::plan::{PlanRecord, RunRecord};
+use crate::results::rows::{Mode, PrepareStatus, RowStatus};
 use crate::store::{self, write_atomic};
+use grasp_solvers::{Magnitude, SolverKind};
 
 /// The full run's configuration, relative to the repository root.
 pub const FULL_CONFIG: &str = "sweeps/reproduce.toml";
@@ -78,8 +82,7 @@ fn clear_previous(dir: &Path, sweep_name: &str) -> Result<(), String> {
         return Ok(());
     }
     let plan = dir.join(store::PLAN);
-    let same = plan.exists()
-        && store::read_json(&plan).is_ok_and(|p| p["name"].as_str() == Some(sweep_name));
+    let same = plan.exists() && PlanRecord::load(&plan).is_ok_and(|p| p.name == sweep_name);
     let empty = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none());
     if !same && !empty {
         return Err(format!(
@@ -166,10 +169,10 @@ pub struct Claim {
 }
 
 /// Median and p99 of a run's cold query times under a magnitude.
-fn times(r: &Results, run: &RunInfo, magnitude: &str) -> Option<(f64, f64, usize)> {
+fn times(r: &Results, run: &RunRecord, magnitude: Magnitude) -> Option<(f64, f64, usize)> {
     let mut t: Vec<f64> = r
         .cold_rows(&run.label, Some(magnitude))
-        .filter(|row| row.status != "prepare-failed")
+        .filter(|row| row.status != RowStatus::PrepareFailed)
         .map(|row| row.time_us)
         .collect();
     if t.is_empty() {
@@ -184,22 +187,21 @@ fn times(r: &Results, run: &RunInfo, magnitude: &str) -> Option<(f64, f64, usize
 /// Median of a row field over a run's successful cold rows under a magnitude.
 fn median_of(
     r: &Results,
-    run: &RunInfo,
-    magnitude: &str,
+    run: &RunRecord,
+    magnitude: Magnitude,
     f: impl Fn(&store::Row) -> Option<f64>,
 ) -> Option<f64> {
     let v: Vec<f64> = r
         .cold_rows(&run.label, Some(magnitude))
-        .filter(|row| success(&row.status))
+        .filter(|row| row.status.is_success())
         .filter_map(f)
         .collect();
     point(0.0, v).map(|p| p.y)
 }
 
 /// The default ε of the hierarchy's build under a magnitude.
-fn default_epsilon(magnitude: &str) -> Option<f64> {
-    let m: grasp_solvers::Magnitude = magnitude.parse().ok()?;
-    Some(grasp_solvers::HierarchySettings::default().epsilon_for(m))
+fn default_epsilon(magnitude: Magnitude) -> Option<f64> {
+    Some(grasp_solvers::HierarchySettings::default().epsilon_for(magnitude))
 }
 
 fn close(a: Option<f64>, b: f64) -> bool {
@@ -208,41 +210,41 @@ fn close(a: Option<f64>, b: f64) -> bool {
 
 /// The runs each claim compares, for one magnitude.
 struct Compared<'a> {
-    magnitude: String,
+    magnitude: Magnitude,
     /// The hierarchy's own answer at its default ε.
-    own: Option<&'a RunInfo>,
+    own: Option<&'a RunRecord>,
     /// The hierarchy at its defaults (refined to its default tolerance).
-    refined: Option<&'a RunInfo>,
+    refined: Option<&'a RunRecord>,
     /// Cold ray shooting at 1e-2 and at its default tolerance.
-    rs_loose: Option<&'a RunInfo>,
-    rs_default: Option<&'a RunInfo>,
-    socp: Option<&'a RunInfo>,
+    rs_loose: Option<&'a RunRecord>,
+    rs_default: Option<&'a RunRecord>,
+    socp: Option<&'a RunRecord>,
 }
 
-fn compared<'a>(r: &'a Results, magnitude: &str) -> Compared<'a> {
+fn compared<'a>(r: &'a Results, magnitude: Magnitude) -> Compared<'a> {
     let eps = default_epsilon(magnitude);
-    let default_of = |solver: &str| {
+    let default_of = |solver: SolverKind| {
         r.runs
             .iter()
             .find(|run| run.solver == solver && run.is_default())
     };
     Compared {
-        magnitude: magnitude.to_string(),
-        own: r.runs_of("hierarchy").find(|run| {
+        magnitude,
+        own: r.runs_of(SolverKind::Hierarchy).find(|run| {
             run.number("tolerance").is_some_and(|t| t >= 1.0)
                 && eps.is_some_and(|e| close(run.number("epsilon"), e))
         }),
-        refined: default_of("hierarchy"),
-        rs_loose: r.runs_of("ray-shooting").find(|run| {
+        refined: default_of(SolverKind::Hierarchy),
+        rs_loose: r.runs_of(SolverKind::RayShooting).find(|run| {
             close(run.number("tolerance"), 1e-2) && run.overrides.keys().all(|k| k == "tolerance")
         }),
-        rs_default: default_of("ray-shooting"),
-        socp: default_of("socp"),
+        rs_default: default_of(SolverKind::RayShooting),
+        socp: default_of(SolverKind::Socp),
     }
 }
 
 /// `a / b` of two runs' median times, with the text `12.3×`.
-fn ratio(r: &Results, m: &str, a: Option<&RunInfo>, b: Option<&RunInfo>) -> Option<f64> {
+fn ratio(r: &Results, m: Magnitude, a: Option<&RunRecord>, b: Option<&RunRecord>) -> Option<f64> {
     Some(times(r, a?, m)?.0 / times(r, b?, m)?.0)
 }
 
@@ -270,7 +272,7 @@ fn sci(v: f64) -> String {
 
 /// The four claims, evaluated on the folder.
 pub fn evaluate(r: &Results) -> Vec<Claim> {
-    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, m)).collect();
+    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, *m)).collect();
 
     // 1. Online computation under 1 ms.
     let mut parts = Vec::new();
@@ -283,7 +285,7 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
             ("refined to its tolerance", c.refined),
         ] {
             if let Some(run) = run
-                && let Some((med, p99, _)) = times(r, run, &c.magnitude)
+                && let Some((med, p99, _)) = times(r, run, c.magnitude)
             {
                 measured_any = true;
                 worst_p99 = worst_p99.max(p99);
@@ -351,13 +353,13 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     let mut short_of_target = Vec::new();
     for m in &r.magnitudes {
         let mut own: Vec<(f64, f64, f64)> = r
-            .runs_of("hierarchy")
+            .runs_of(SolverKind::Hierarchy)
             .filter(|run| run.number("tolerance").is_some_and(|t| t >= 1.0))
             .filter_map(|run| {
                 let eps = run.number("epsilon")?;
-                let err = median_of(r, run, m, |row| row.rel_error)?;
+                let err = median_of(r, run, *m, |row| row.rel_error)?;
                 let gap = r
-                    .cold_rows(&run.label, Some(m))
+                    .cold_rows(&run.label, Some(*m))
                     .filter_map(|row| row.located_gap)
                     .fold(0.0, f64::max);
                 Some((eps, err, gap))
@@ -390,19 +392,21 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     let rs_tol = r
         .runs
         .iter()
-        .find(|run| run.solver == "ray-shooting" && run.is_default())
+        .find(|run| run.solver == SolverKind::RayShooting && run.is_default())
         .and_then(|run| run.number("tolerance"));
     let cold: Vec<&store::TraceRecord> = r
         .traces
         .iter()
-        .filter(|t| t.solver == "ray-shooting" && t.source == "native" && t.mode == "cold")
+        .filter(|t| {
+            t.solver == SolverKind::RayShooting && t.source == "native" && t.mode == Mode::Cold
+        })
         .collect();
     let mut reached_all = true;
     if let Some(tol) = rs_tol {
         let mut by_solve: std::collections::BTreeMap<_, (usize, f64)> = Default::default();
         for t in &cold {
             let e = by_solve
-                .entry((t.task, t.run.clone(), t.query_kind.clone(), t.query))
+                .entry((t.task, t.run.clone(), t.query_kind, t.query))
                 .or_insert((0, f64::INFINITY));
             e.0 = e.0.max(t.iterations);
             e.1 = t.gap.unwrap_or(f64::INFINITY);
@@ -465,7 +469,7 @@ fn ratio_claim<'a>(
     cmp: &[Compared<'a>],
     key: &'static str,
     claim: &'static str,
-    against: impl Fn(&Compared<'a>) -> [(Option<&'a RunInfo>, &'static str); 2],
+    against: impl Fn(&Compared<'a>) -> [(Option<&'a RunRecord>, &'static str); 2],
     target: f64,
 ) -> Claim {
     let mut parts = Vec::new();
@@ -473,7 +477,7 @@ fn ratio_claim<'a>(
     for c in cmp {
         let mut bits = Vec::new();
         for ((base, what), hier) in against(c).into_iter().zip([c.own, c.refined]) {
-            if let Some(v) = ratio(r, &c.magnitude, base, hier) {
+            if let Some(v) = ratio(r, c.magnitude, base, hier) {
                 all.push(v);
                 bits.push(format!("{what} {}", x(v)));
             }
@@ -637,12 +641,12 @@ fn bench_table(bench: &[BenchLine]) -> String {
 /// Medians the "why" paragraphs quote: ray shooting's iterations, the hierarchy's facets visited
 /// and refinement iterations, oracle calls.
 fn mechanism(r: &Results, c: &Compared) -> Option<String> {
-    let m = &c.magnitude;
+    let m = c.magnitude;
     let rs = c.rs_default?;
     let rs_loose = c.rs_loose;
     let own = c.own?;
     let refined = c.refined?;
-    let f = |run: &RunInfo, g: fn(&store::Row) -> Option<f64>| median_of(r, run, m, g);
+    let f = |run: &RunRecord, g: fn(&store::Row) -> Option<f64>| median_of(r, run, m, g);
     let rs_it = f(rs, |row| Some(row.iterations as f64))?;
     let rs_loose_it = rs_loose.and_then(|run| f(run, |row| Some(row.iterations as f64)));
     let visited = f(own, |row| Some(row.facets_visited as f64))?;
@@ -725,7 +729,7 @@ fn readme(
         let _ = writeln!(s, "Not drawn from this run: {}.\n", skipped.join("; "));
     }
     let claim = |k: &str| claims.iter().find(|c| c.key == k);
-    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, m)).collect();
+    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, *m)).collect();
     let mechanisms: Vec<String> = cmp.iter().filter_map(|c| mechanism(r, c)).collect();
 
     let _ = writeln!(s, "## Figure by figure\n");
@@ -837,7 +841,7 @@ fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) ->
 
 /// Median final build size per magnitude and ε, from the build traces.
 fn build_summary(r: &Results) -> String {
-    let traces = r.build_traces("hierarchy");
+    let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return String::new();
     }
@@ -845,7 +849,7 @@ fn build_summary(r: &Results) -> String {
         "**Measured.** Final builds (medians over grasps, from the build traces):\n\n| magnitude | ε | insertions | facets | memory MiB | build ms (traced twin) | build ms (timed) |\n|---|---:|---:|---:|---:|---:|---:|\n",
     );
     for m in &r.magnitudes {
-        for run in r.runs_of("hierarchy") {
+        for run in r.runs_of(SolverKind::Hierarchy) {
             let mine: Vec<_> = traces
                 .iter()
                 .filter(|t| &t.magnitude == m && t.run == run.label)
@@ -864,13 +868,15 @@ fn build_summary(r: &Results) -> String {
                 0.0,
                 r.prepares
                     .iter()
-                    .filter(|p| p.run == run.label && &p.magnitude == m && p.status == "ok")
+                    .filter(|p| {
+                        p.run == run.label && &p.magnitude == m && p.status == PrepareStatus::Ok
+                    })
                     .map(|p| p.prepare_us / 1e3),
             )
             .map_or("-".into(), |p| format!("{:.1}", p.y));
             let eps = run
                 .number("epsilon")
-                .or_else(|| default_epsilon(m))
+                .or_else(|| default_epsilon(*m))
                 .map_or("-".into(), short);
             let _ = writeln!(
                 s,

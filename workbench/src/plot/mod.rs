@@ -16,9 +16,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::cli::PlotArgs;
+use crate::results::Results;
 use crate::store::write_atomic;
 use canvas::Figure;
-use data::Results;
 use figures::Outcome;
 
 /// What `plot` did with one figure.

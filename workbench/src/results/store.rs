@@ -33,6 +33,9 @@ use std::sync::Mutex;
 
 use serde::{Deserialize, Serialize};
 
+use super::plan::PlanRecord;
+pub use super::rows::{JournalRecord, PrepareRecord, PrepareTraceRecord, Row, TraceRecord};
+
 /// The sweep configuration, byte for byte.
 pub const CONFIG: &str = "config.toml";
 /// The expanded plan.
@@ -55,216 +58,6 @@ pub const STATUS: &str = "status.json";
 /// The CSV files of a results folder, the journal last.
 pub const FILES: [&str; 5] = [ROWS, TRACES, PREPARE, PREPARE_TRACE, JOURNAL];
 
-/// One run's answer to one query.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Row {
-    /// Task index (the sort key).
-    pub task: usize,
-    /// Dataset name.
-    pub dataset: String,
-    /// Grasp id.
-    pub grasp: String,
-    /// Contacts of the grasp.
-    pub contacts: usize,
-    /// Magnitude.
-    pub magnitude: String,
-    /// Run label.
-    pub run: String,
-    /// Solver name.
-    pub solver: String,
-    /// `cold`, or `warm` (warm-started from the previous answer).
-    pub mode: String,
-    /// `directions`, `tasks` or `trajectories`.
-    pub query_kind: String,
-    /// Index of the query in its kind (the trajectory's index for trajectories).
-    pub query: usize,
-    /// Step along the trajectory (trajectories only).
-    pub step: Option<usize>,
-    /// Solver status; `error` for a solver error, `prepare-failed` if preparation failed.
-    pub status: String,
-    /// σ as the solver reported it.
-    pub sigma: Option<f64>,
-    /// Certified lower bound.
-    pub lower_bound: Option<f64>,
-    /// Certified upper bound.
-    pub upper_bound: Option<f64>,
-    /// Certified relative gap `upper/lower − 1`.
-    pub gap: Option<f64>,
-    /// σ* from the reference.
-    pub reference: Option<f64>,
-    /// `ok`, `disagrees` (SOCP outside ray shooting's certified interval) or `failed`.
-    pub reference_status: String,
-    /// `|σ − σ*| / σ*`.
-    pub rel_error: Option<f64>,
-    /// Equilibrium residual from `verify` (relative, scaled coordinates).
-    pub residual: Option<f64>,
-    /// Worst cone violation from `verify` (relative to σ).
-    pub cone_violation: Option<f64>,
-    /// Iterations.
-    pub iterations: usize,
-    /// Oracle calls.
-    pub oracle_calls: usize,
-    /// Facets visited (methods with a precomputed polytope).
-    pub facets_visited: usize,
-    /// Certified gap of the located facet before refinement.
-    pub located_gap: Option<f64>,
-    /// Wall time of the solve (µs), on one thread.
-    pub time_us: f64,
-    /// The error message for `error` and `prepare-failed` rows.
-    pub note: String,
-}
-
-/// One step of a convergence trace.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct TraceRecord {
-    /// Task index.
-    pub task: usize,
-    /// Dataset name.
-    pub dataset: String,
-    /// Grasp id.
-    pub grasp: String,
-    /// Magnitude.
-    pub magnitude: String,
-    /// Run label.
-    pub run: String,
-    /// Solver name.
-    pub solver: String,
-    /// `cold` or `warm`.
-    pub mode: String,
-    /// Query kind.
-    pub query_kind: String,
-    /// Query index.
-    pub query: usize,
-    /// Trajectory step.
-    pub step: Option<usize>,
-    /// `native` or `budget` (see `trace`).
-    pub source: String,
-    /// Step number from 1 (the iteration budget for budget traces).
-    pub k: usize,
-    /// The solver's iteration count at this step.
-    pub iterations: usize,
-    /// Oracle calls so far.
-    pub oracle_calls: usize,
-    /// Status of the budget-k solve (empty for native traces).
-    pub status: String,
-    /// σ of the forces held.
-    pub sigma: Option<f64>,
-    /// Certified lower bound.
-    pub lower_bound: Option<f64>,
-    /// Certified upper bound.
-    pub upper_bound: Option<f64>,
-    /// `upper/lower − 1`.
-    pub gap: Option<f64>,
-    /// σ*.
-    pub reference: Option<f64>,
-    /// `|σ − σ*| / σ*` of the σ held.
-    pub rel_error: Option<f64>,
-    /// Native: µs since the solve started; budget: µs of the budget-k solve.
-    pub time_us: f64,
-}
-
-/// One preparation of one run for one task.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct PrepareRecord {
-    /// Task index.
-    pub task: usize,
-    /// Dataset name.
-    pub dataset: String,
-    /// Grasp id.
-    pub grasp: String,
-    /// Contacts.
-    pub contacts: usize,
-    /// Magnitude.
-    pub magnitude: String,
-    /// Run label.
-    pub run: String,
-    /// Solver name.
-    pub solver: String,
-    /// `cold` or `warm`.
-    pub mode: String,
-    /// `ok` or `failed`.
-    pub status: String,
-    /// Wall time of the preparation (µs).
-    pub prepare_us: f64,
-    /// Heap bytes the prepared solver holds (allocated minus freed during preparation, on the
-    /// preparing thread).
-    pub memory_bytes: i64,
-    /// Peak heap bytes during preparation.
-    pub peak_bytes: u64,
-    /// The error message of a failed preparation.
-    pub note: String,
-}
-
-/// One number of one step of a preparation trace (for example the worst gap after the 40th
-/// insertion of a hierarchy build): long format, so that any method's trace fits.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct PrepareTraceRecord {
-    /// Task index.
-    pub task: usize,
-    /// Dataset name.
-    pub dataset: String,
-    /// Grasp id.
-    pub grasp: String,
-    /// Magnitude.
-    pub magnitude: String,
-    /// Run label.
-    pub run: String,
-    /// Solver name.
-    pub solver: String,
-    /// `cold` or `warm`.
-    pub mode: String,
-    /// Step of the preparation, from 0 (the method's own numbering is among the metrics).
-    pub step: usize,
-    /// The field of the method's trace row.
-    pub metric: String,
-    /// Its value.
-    pub value: f64,
-}
-
-impl PrepareTraceRecord {
-    /// The long-format records of a method's trace rows (JSON objects; their numeric fields
-    /// become metrics, other fields are left out).
-    pub fn from_rows(
-        head: &PrepareTraceRecord,
-        rows: &[serde_json::Value],
-    ) -> Vec<PrepareTraceRecord> {
-        let mut out = Vec::new();
-        for (step, row) in rows.iter().enumerate() {
-            let Some(fields) = row.as_object() else {
-                continue;
-            };
-            for (metric, value) in fields {
-                if let Some(value) = value.as_f64() {
-                    out.push(PrepareTraceRecord {
-                        step,
-                        metric: metric.clone(),
-                        value,
-                        ..head.clone()
-                    });
-                }
-            }
-        }
-        out
-    }
-}
-
-/// The journal line of a finished task.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct JournalRecord {
-    /// Task index.
-    pub task: usize,
-    /// Rows written.
-    pub rows: usize,
-    /// Trace rows written.
-    pub traces: usize,
-    /// Preparation rows written.
-    pub prepares: usize,
-    /// Preparation-trace rows written.
-    pub prepare_traces: usize,
-    /// Wall time of the task (ms).
-    pub elapsed_ms: f64,
-}
-
 /// What one task produced.
 #[derive(Debug, Default)]
 pub struct TaskOutput {
@@ -282,9 +75,9 @@ pub struct TaskOutput {
     pub elapsed_ms: f64,
 }
 
-/// Completion state of a results folder.
+/// Completion state of a results folder (`status.json`; not a solver's [`grasp_solvers::Status`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Status {
+pub struct RunStatus {
     /// `[I, N]`: this folder holds shard I of N (`[1, 1]`: the whole sweep).
     pub shard: [usize; 2],
     /// Tasks of the sweep in this folder.
@@ -450,7 +243,7 @@ impl Store {
     /// `tasks` tasks in this shard.
     pub fn create(
         dir: &Path,
-        plan: &serde_json::Value,
+        plan: &PlanRecord,
         config_text: &str,
         shard: [usize; 2],
         tasks: usize,
@@ -464,9 +257,11 @@ impl Store {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create results folder {}: {e}", dir.display()))?;
         write_atomic(&dir.join(CONFIG), config_text.as_bytes())?;
-        let mut plan = plan.clone();
-        plan["shard"] = serde_json::json!(shard);
-        write_json(&dir.join(PLAN), &plan)?;
+        let plan = PlanRecord {
+            shard: Some(shard),
+            ..plan.clone()
+        };
+        write_atomic(&dir.join(PLAN), plan.to_json_text()?.as_bytes())?;
         for (name, header) in [
             (ROWS, csv_header::<Row>()),
             (TRACES, csv_header::<TraceRecord>()),
@@ -485,20 +280,25 @@ impl Store {
     /// shard, drops what unfinished tasks left, and returns the store with its finished tasks.
     pub fn resume(
         dir: &Path,
-        plan: &serde_json::Value,
+        plan: &PlanRecord,
         shard: [usize; 2],
         tasks: usize,
     ) -> Result<Store, String> {
-        let stored = read_json(&dir.join(PLAN))
+        let stored = PlanRecord::load(&dir.join(PLAN))
             .map_err(|e| format!("--resume: {} holds no sweep to resume ({e})", dir.display()))?;
-        let mut expected = plan.clone();
-        expected["shard"] = serde_json::json!(shard);
-        if stored["shard"] != expected["shard"] {
+        let expected = PlanRecord {
+            shard: Some(shard),
+            ..plan.clone()
+        };
+        if stored.shard != expected.shard {
+            let show = |s: Option<[usize; 2]>| {
+                s.map_or_else(|| "null".to_string(), |[i, n]| format!("[{i},{n}]"))
+            };
             return Err(format!(
                 "--resume: {} holds shard {} of the sweep, not {}",
                 dir.display(),
-                stored["shard"],
-                expected["shard"]
+                show(stored.shard),
+                show(expected.shard)
             ));
         }
         if stored != expected {
@@ -638,7 +438,7 @@ impl Store {
         let journal = read_csv::<JournalRecord>(&self.dir.join(JOURNAL))?;
         write_json(
             &self.dir.join(STATUS),
-            &Status {
+            &RunStatus {
                 shard: self.shard,
                 tasks: self.tasks,
                 done: journal.len(),
@@ -649,7 +449,7 @@ impl Store {
 }
 
 /// Reads a folder's completion state.
-pub fn read_status(dir: &Path) -> Result<Status, String> {
+pub fn read_status(dir: &Path) -> Result<RunStatus, String> {
     let v = read_json(&dir.join(STATUS))?;
     serde_json::from_value(v).map_err(|e| format!("{}: {e}", dir.join(STATUS).display()))
 }
@@ -689,7 +489,7 @@ pub fn sort_file(path: &Path) -> Result<(), String> {
 }
 
 /// Writes a folder's state (merging).
-pub fn write_status_file(dir: &Path, status: &Status) -> Result<(), String> {
+pub fn write_status_file(dir: &Path, status: &RunStatus) -> Result<(), String> {
     write_json(&dir.join(STATUS), status)
 }
 
@@ -754,7 +554,10 @@ mod tests {
     #[test]
     fn resume_drops_unjournaled_and_torn_lines() {
         let d = dir("resume");
-        let plan = serde_json::json!({"name": "t"});
+        let plan = PlanRecord {
+            name: "t".into(),
+            ..PlanRecord::default()
+        };
         let store = Store::create(&d, &plan, "name = 't'", [1, 1], 3).unwrap();
         store.append(&output(2, 2), || {}).unwrap();
         store.append(&output(0, 3), || {}).unwrap();
@@ -777,7 +580,10 @@ mod tests {
         assert_eq!(rows[0].run, "r,with comma");
         assert!(read_status(&d).unwrap().complete);
         // A different plan is refused.
-        let other = serde_json::json!({"name": "u"});
+        let other = PlanRecord {
+            name: "u".into(),
+            ..PlanRecord::default()
+        };
         let e = Store::resume(&d, &other, [1, 1], 3).err().unwrap();
         assert!(e.contains("different configuration"), "{e}");
         let e = Store::create(&d, &plan, "", [1, 1], 3).err().unwrap();

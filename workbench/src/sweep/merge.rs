@@ -12,7 +12,8 @@ use std::path::Path;
 
 use crate::cli::MergeArgs;
 use crate::provenance::{self, Provenance};
-use crate::store::{self, Status};
+use crate::results::plan::PlanRecord;
+use crate::store::{self, RunStatus};
 
 pub fn run(a: &MergeArgs) -> Result<(), String> {
     merge(&a.out, &a.shards)?;
@@ -22,12 +23,12 @@ pub fn run(a: &MergeArgs) -> Result<(), String> {
 
 /// Merges `shards` into `out`.
 pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
-    let mut plan: Option<serde_json::Value> = None;
+    let mut plan: Option<PlanRecord> = None;
     let mut count = None;
     let mut seen = std::collections::BTreeSet::new();
     let mut done = 0;
     for dir in shards {
-        let mut p = store::read_json(&dir.join(store::PLAN))
+        let mut p = PlanRecord::load(&dir.join(store::PLAN))
             .map_err(|e| format!("{}: not a results folder ({e})", dir.display()))?;
         let status = store::read_status(dir)?;
         if !status.complete {
@@ -51,7 +52,7 @@ pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
         if !seen.insert(i) {
             return Err(format!("{}: shard {i}/{n} is given twice", dir.display()));
         }
-        p["shard"] = serde_json::Value::Null;
+        p.shard = None;
         match &plan {
             None => plan = Some(p),
             Some(first) if *first != p => {
@@ -85,8 +86,8 @@ pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
     let config = std::fs::read(shards[0].join(store::CONFIG))
         .map_err(|e| format!("{}: {e}", shards[0].join(store::CONFIG).display()))?;
     store::write_atomic(&out.join(store::CONFIG), &config)?;
-    plan["shard"] = serde_json::json!([1, 1]);
-    store::write_json_file(&out.join(store::PLAN), &plan)?;
+    plan.shard = Some([1, 1]);
+    store::write_atomic(&out.join(store::PLAN), plan.to_json_text()?.as_bytes())?;
     for name in store::FILES {
         store::create_file(out, name)?;
         for dir in shards {
@@ -106,10 +107,10 @@ pub fn merge(out: &Path, shards: &[std::path::PathBuf]) -> Result<(), String> {
         provenance::now_utc()
     ));
     store::write_json_file(&out.join(store::PROVENANCE), &provenance)?;
-    let tasks = plan["tasks"].as_u64().unwrap_or(0) as usize;
+    let tasks = plan.tasks;
     store::write_status_file(
         out,
-        &Status {
+        &RunStatus {
             shard: [1, 1],
             tasks,
             done,

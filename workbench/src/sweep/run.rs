@@ -33,6 +33,7 @@ use crate::config::{self, Plan, Run, Task, is_warm};
 use crate::dataset::QueryKind;
 use crate::provenance::{self, Provenance, Session};
 use crate::reference::Reference;
+use crate::results::rows::{Mode, PrepareStatus, RowStatus, TaskKey};
 use crate::store::{self, PrepareRecord, PrepareTraceRecord, Row, Store, TaskOutput, TraceRecord};
 use crate::trace::{BudgetTracer, FacetTracer, TraceSource, TraceStep, Tracer, micros};
 
@@ -42,8 +43,28 @@ fn one_line(s: &str) -> String {
 }
 
 /// Cold or warm, as written in rows.
-fn mode_name(choice: &SolverChoice) -> &'static str {
-    if is_warm(choice) { "warm" } else { "cold" }
+fn mode_of(choice: &SolverChoice) -> Mode {
+    if is_warm(choice) {
+        Mode::Warm
+    } else {
+        Mode::Cold
+    }
+}
+
+/// The leading columns of every record of `run` (answering by `choice`) within `task`.
+fn key_of(plan: &Plan, task: &Task, run: &Run, choice: &SolverChoice) -> TaskKey {
+    let ds = &plan.datasets[task.dataset];
+    let g = &ds.dataset.grasps[task.grasp];
+    TaskKey {
+        task: task.index,
+        dataset: one_line(&ds.name),
+        grasp: one_line(&g.id),
+        contacts: g.grasp.len(),
+        magnitude: plan.magnitudes[task.magnitude],
+        run: one_line(&run.label),
+        solver: run.kind,
+        mode: mode_of(choice),
+    }
 }
 
 /// One prepared instance of one run (its cold or its warm variant) within a task.
@@ -150,20 +171,9 @@ pub fn run_task(plan: &Plan, task: &Task) -> Result<TaskOutput, String> {
                 let slot =
                     slot_for(&mut slots[r], kind).expect("prepared for every kind it answers");
                 let base = Row {
-                    task: task.index,
-                    dataset: one_line(&ds.name),
-                    grasp: one_line(&g.id),
-                    contacts: g.grasp.len(),
-                    magnitude: magnitude.name().to_string(),
-                    run: one_line(&run.label),
-                    solver: run.kind.name().to_string(),
-                    mode: mode_name(&slot.choice).to_string(),
-                    query_kind: kind.name().to_string(),
-                    query: *query,
-                    step: *step,
                     reference: sigma_star,
                     reference_status: outcome.name().to_string(),
-                    ..Row::default()
+                    ..key_of(plan, task, run, &slot.choice).row(kind, *query, *step)
                 };
                 rows[r] = Some(answer(slot, d, base, sigma_star));
             }
@@ -175,18 +185,8 @@ pub fn run_task(plan: &Plan, task: &Task) -> Result<TaskOutput, String> {
                     }
                     let slot = slot_for(&mut slots[r], kind).expect("prepared");
                     let head = TraceRecord {
-                        task: task.index,
-                        dataset: one_line(&ds.name),
-                        grasp: one_line(&g.id),
-                        magnitude: magnitude.name().to_string(),
-                        run: one_line(&run.label),
-                        solver: run.kind.name().to_string(),
-                        mode: mode_name(&slot.choice).to_string(),
-                        query_kind: kind.name().to_string(),
-                        query: *query,
-                        step: *step,
                         reference: sigma_star,
-                        ..TraceRecord::default()
+                        ..key_of(plan, task, run, &slot.choice).trace(kind, *query, *step)
                     };
                     let budget_steps = plan.traces.budget_steps;
                     out.traces
@@ -243,32 +243,21 @@ fn prepare_slot(
     } else {
         Vec::new()
     };
-    let head = PrepareTraceRecord {
-        task: task.index,
-        dataset: one_line(&ds.name),
-        grasp: one_line(&g.id),
-        magnitude: magnitude.name().to_string(),
-        run: one_line(&run.label),
-        solver: run.kind.name().to_string(),
-        mode: mode_name(&choice).to_string(),
-        ..PrepareTraceRecord::default()
-    };
-    out.prepare_traces
-        .extend(PrepareTraceRecord::from_rows(&head, &preparation_trace));
+    let key = key_of(plan, task, run, &choice);
+    out.prepare_traces.extend(PrepareTraceRecord::from_rows(
+        &key.prepare_trace(),
+        &preparation_trace,
+    ));
     out.prepares.push(PrepareRecord {
-        task: task.index,
-        dataset: one_line(&ds.name),
-        grasp: one_line(&g.id),
-        contacts: g.grasp.len(),
-        magnitude: magnitude.name().to_string(),
-        run: one_line(&run.label),
-        solver: run.kind.name().to_string(),
-        mode: mode_name(&choice).to_string(),
-        status: if prepared.is_ok() { "ok" } else { "failed" }.to_string(),
         prepare_us,
         memory_bytes: memory.bytes_current,
         peak_bytes: memory.bytes_max,
         note: prepared.as_ref().err().cloned().unwrap_or_default(),
+        ..key.prepare(if prepared.is_ok() {
+            PrepareStatus::Ok
+        } else {
+            PrepareStatus::Failed
+        })
     });
     let native = (tracing && run.trace == TraceSource::Native).then(|| {
         Tracer::prepare(&choice, &g.grasp, magnitude)
@@ -299,7 +288,7 @@ fn answer(slot: &mut Slot, d: &Wrench, mut row: Row, sigma_star: Option<f64>) ->
     let prepared = match &mut slot.prepared {
         Ok(p) => p,
         Err(e) => {
-            row.status = "prepare-failed".into();
+            row.status = RowStatus::PrepareFailed;
             row.note = e.clone();
             return row;
         }
@@ -309,11 +298,11 @@ fn answer(slot: &mut Slot, d: &Wrench, mut row: Row, sigma_star: Option<f64>) ->
     let result = prepared.solve_into(d, sol);
     row.time_us = micros(start.elapsed());
     if let Err(e) = result {
-        row.status = "error".into();
+        row.status = RowStatus::Error;
         row.note = one_line(&e.to_string());
         return row;
     }
-    row.status = sol.status.name().to_string();
+    row.status = RowStatus::Solver(sol.status);
     row.sigma = sol.sigma;
     row.lower_bound = sol.lower_bound;
     row.upper_bound = sol.upper_bound;
@@ -395,7 +384,7 @@ fn records(
             k: s.k,
             iterations: s.iterations,
             oracle_calls: s.oracle_calls,
-            status: s.status.map(|st| st.name().to_string()).unwrap_or_default(),
+            status: s.status,
             sigma: s.sigma,
             lower_bound: s.lower_bound,
             upper_bound: s.upper_bound,
@@ -433,7 +422,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         .into_iter()
         .filter(|t| t.index % shards == shard - 1)
         .collect();
-    let plan_json = plan.to_json();
+    let plan_json = plan.to_record();
     let store = if args.resume {
         Store::resume(&out_dir, &plan_json, [shard, shards], tasks.len())?
     } else {

@@ -21,9 +21,11 @@ use plotters::style::RGBColor;
 use super::canvas::{
     Figure, LegendPlace, Marker, Panel, Point, Range, ScaleChoice, Series, Style, colour,
 };
-use super::data::{
-    BuildTrace, Results, RunInfo, by_step, by_step_pairs, point, point2, success, values,
-};
+use super::data::{by_step, by_step_pairs, point, point2, values};
+use crate::results::plan::RunRecord;
+use crate::results::rows::{Mode, PrepareStatus, QueryKind, RowStatus};
+use crate::results::{BuildTrace, Results};
+use grasp_solvers::{Magnitude, SolverKind};
 
 /// A drawn figure or why it was not drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,24 +68,24 @@ pub fn short(v: f64) -> String {
 }
 
 /// How a solver is named in legends.
-fn solver_name(solver: &str) -> &str {
+fn solver_name(solver: SolverKind) -> &'static str {
     match solver {
-        "socp" => "SOCP (clarabel)",
-        "ray-shooting" => "ray shooting",
-        "lp-inner" => "inner LP",
-        "lp-outer" => "outer LP",
-        other => other,
+        SolverKind::Socp => "SOCP (clarabel)",
+        SolverKind::RayShooting => "ray shooting",
+        SolverKind::LpInner => "inner LP",
+        SolverKind::LpOuter => "outer LP",
+        SolverKind::Hierarchy => "hierarchy",
     }
 }
 
 /// The hierarchy's own answer: a tolerance at or above every facet gap a build ends with (the
 /// paper's setting; no refinement).
-fn is_own_answer(run: &RunInfo) -> bool {
+fn is_own_answer(run: &RunRecord) -> bool {
     run.number("tolerance").is_some_and(|t| t >= 1.0)
 }
 
 /// The ε of a hierarchy run for a label.
-fn epsilon_label(run: &RunInfo) -> String {
+fn epsilon_label(run: &RunRecord) -> String {
     match run.number("epsilon") {
         Some(e) => short(e),
         None => "default".into(),
@@ -92,7 +94,7 @@ fn epsilon_label(run: &RunInfo) -> String {
 
 /// What determines a hierarchy's build: its ε and budgets (query settings left out), so that
 /// runs that differ only in how they query share their builds' sizes.
-fn build_key(run: &RunInfo) -> String {
+fn build_key(run: &RunRecord) -> String {
     let s = &run.settings;
     format!(
         "{}|{}|{}|{}",
@@ -115,7 +117,7 @@ impl Builds {
         Builds(map)
     }
 
-    fn get(&self, task: usize, run: &RunInfo) -> Option<(f64, f64)> {
+    fn get(&self, task: usize, run: &RunRecord) -> Option<(f64, f64)> {
         self.0.get(&(task, build_key(run))).copied()
     }
 }
@@ -133,8 +135,8 @@ fn longest_per_task(traces: &[BuildTrace]) -> Vec<&BuildTrace> {
 }
 
 /// Magnitudes of the plan that `has` data, in plan order.
-fn magnitudes_with(r: &Results, has: impl Fn(&str) -> bool) -> Vec<String> {
-    r.magnitudes.iter().filter(|m| has(m)).cloned().collect()
+fn magnitudes_with(r: &Results, has: impl Fn(Magnitude) -> bool) -> Vec<Magnitude> {
+    r.magnitudes.iter().copied().filter(|m| has(*m)).collect()
 }
 
 fn grid(panels: usize) -> usize {
@@ -147,7 +149,7 @@ fn skip(why: &str) -> Outcome {
 
 /// Figure 1: certified gap and true error against build insertions, per magnitude.
 pub fn hierarchy_convergence(r: &Results) -> Outcome {
-    let traces = r.build_traces("hierarchy");
+    let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return skip(
             "no hierarchy build traces in prepare_trace.csv (a hierarchy run with trace_preparation = true records them)",
@@ -155,8 +157,8 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
     }
     let builds = Builds::new(r, &traces);
     let longest = longest_per_task(&traces);
-    let own: Vec<&RunInfo> = r
-        .runs_of("hierarchy")
+    let own: Vec<&RunRecord> = r
+        .runs_of(SolverKind::Hierarchy)
         .filter(|h| is_own_answer(h))
         .collect();
     let mags = magnitudes_with(r, |m| longest.iter().any(|t| t.magnitude == m));
@@ -191,8 +193,8 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
         let mut errors = Vec::new();
         for run in &own {
             let rows: Vec<_> = r
-                .cold_rows(&run.label, Some(m))
-                .filter(|row| success(&row.status))
+                .cold_rows(&run.label, Some(*m))
+                .filter(|row| row.status.is_success())
                 .collect();
             let xs: Vec<f64> = rows
                 .iter()
@@ -227,7 +229,7 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
             ));
         }
         panels.push(Panel::fitted(
-            m.clone(),
+            m.name(),
             ("insertions (build iterations)", ScaleChoice::Auto),
             ("relative gap / error", ScaleChoice::Log),
             series,
@@ -263,11 +265,7 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
 }
 
 /// The first default-settings run of `solver` at `tolerance` (any tolerance if `None`).
-fn reference_run<'a>(
-    r: &'a Results,
-    solver: &'a str,
-    tolerance: Option<f64>,
-) -> Option<&'a RunInfo> {
+fn reference_run(r: &Results, solver: SolverKind, tolerance: Option<f64>) -> Option<&RunRecord> {
     r.runs_of(solver).find(|run| {
         run.overrides.keys().all(|k| k == "tolerance")
             && tolerance.is_none_or(|t| {
@@ -278,10 +276,10 @@ fn reference_run<'a>(
 }
 
 /// Median query time of a run's cold rows (with their count).
-fn median_time(r: &Results, run: &str, magnitude: Option<&str>) -> Option<(f64, usize)> {
+fn median_time(r: &Results, run: &str, magnitude: Option<Magnitude>) -> Option<(f64, usize)> {
     let t: Vec<f64> = r
         .cold_rows(run, magnitude)
-        .filter(|row| row.status != "prepare-failed")
+        .filter(|row| row.status != RowStatus::PrepareFailed)
         .map(|row| row.time_us)
         .collect();
     let p = point(0.0, t)?;
@@ -290,11 +288,11 @@ fn median_time(r: &Results, run: &str, magnitude: Option<&str>) -> Option<(f64, 
 
 /// Figure 2: online query time against facets, with ray shooting and the SOCP as references.
 pub fn hierarchy_query_time(r: &Results) -> Outcome {
-    let hierarchy: Vec<&RunInfo> = r.runs_of("hierarchy").collect();
+    let hierarchy: Vec<&RunRecord> = r.runs_of(SolverKind::Hierarchy).collect();
     if hierarchy.is_empty() {
         return skip("no hierarchy run in this folder");
     }
-    let traces = r.build_traces("hierarchy");
+    let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return skip(
             "no hierarchy build traces in prepare_trace.csv: facet counts unknown (give a hierarchy run trace_preparation = true)",
@@ -302,7 +300,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
     }
     let builds = Builds::new(r, &traces);
     // Hierarchy runs grouped by tolerance: each group a line through its ε values.
-    let mut groups: BTreeMap<String, (f64, Vec<&RunInfo>)> = BTreeMap::new();
+    let mut groups: BTreeMap<String, (f64, Vec<&RunRecord>)> = BTreeMap::new();
     for h in &hierarchy {
         let t = h.number("tolerance").unwrap_or(f64::NAN);
         groups
@@ -319,7 +317,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
         }
     }
     let rs_tolerances: Vec<f64> = r
-        .runs_of("ray-shooting")
+        .runs_of(SolverKind::RayShooting)
         .filter(|run| run.overrides.keys().all(|k| k == "tolerance"))
         .filter_map(|run| run.number("tolerance"))
         .collect();
@@ -334,7 +332,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
         for (i, (tol, runs)) in groups.values().enumerate() {
             let mut pts = Vec::new();
             for run in runs {
-                let rows: Vec<_> = r.cold_rows(&run.label, Some(m)).collect();
+                let rows: Vec<_> = r.cold_rows(&run.label, Some(*m)).collect();
                 let facets: Vec<f64> = rows
                     .iter()
                     .filter_map(|row| builds.get(row.task, run).map(|b| b.1))
@@ -363,8 +361,8 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
             ));
         }
         for (j, t) in rs_tolerances.iter().enumerate() {
-            if let Some(run) = reference_run(r, "ray-shooting", Some(*t))
-                && let Some((y, n)) = median_time(r, &run.label, Some(m))
+            if let Some(run) = reference_run(r, SolverKind::RayShooting, Some(*t))
+                && let Some((y, n)) = median_time(r, &run.label, Some(*m))
             {
                 series.push(Series::reference(
                     format!("ray shooting, cold, tolerance {} (median)", short(*t)),
@@ -374,8 +372,8 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
                 ));
             }
         }
-        if let Some(run) = reference_run(r, "socp", None)
-            && let Some((y, n)) = median_time(r, &run.label, Some(m))
+        if let Some(run) = reference_run(r, SolverKind::Socp, None)
+            && let Some((y, n)) = median_time(r, &run.label, Some(*m))
         {
             series.push(Series::reference(
                 format!(
@@ -388,7 +386,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
             ));
         }
         let mut panel = Panel::fitted(
-            m.clone(),
+            m.name(),
             ("facets of the hierarchy", ScaleChoice::Auto),
             ("query time (µs)", ScaleChoice::Log),
             series,
@@ -429,7 +427,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
 
 /// Figure 3: build time, memory and facets against insertions.
 pub fn hierarchy_build_cost(r: &Results) -> Outcome {
-    let traces = r.build_traces("hierarchy");
+    let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return skip(
             "no hierarchy build traces in prepare_trace.csv (a hierarchy run with trace_preparation = true records them)",
@@ -459,7 +457,7 @@ pub fn hierarchy_build_cost(r: &Results) -> Outcome {
             let pts = by_step(&seqs, 1);
             if !pts.is_empty() {
                 series.push(Series::new(
-                    m.clone(),
+                    m.name(),
                     Style::line(colour(1 + i)),
                     pts,
                     Range::Band,
@@ -471,11 +469,13 @@ pub fn hierarchy_build_cost(r: &Results) -> Outcome {
             let builds = Builds::new(r, &traces);
             for (i, m) in mags.iter().enumerate() {
                 let mut pts = Vec::new();
-                for run in r.runs_of("hierarchy") {
+                for run in r.runs_of(SolverKind::Hierarchy) {
                     let preps: Vec<_> = r
                         .prepares
                         .iter()
-                        .filter(|p| p.run == run.label && &p.magnitude == m && p.status == "ok")
+                        .filter(|p| {
+                            p.run == run.label && &p.magnitude == m && p.status == PrepareStatus::Ok
+                        })
                         .collect();
                     let xs: Vec<f64> = preps
                         .iter()
@@ -537,7 +537,9 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
     let native: Vec<_> = r
         .traces
         .iter()
-        .filter(|t| t.source != "budget" && (t.solver == "ray-shooting" || t.source == "facet"))
+        .filter(|t| {
+            t.source != "budget" && (t.solver == SolverKind::RayShooting || t.source == "facet")
+        })
         .collect();
     if native.is_empty() {
         return skip(
@@ -548,24 +550,24 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
     type Key = (
         usize,
         String,
-        String,
-        String,
+        Mode,
+        QueryKind,
         usize,
         Option<usize>,
         String,
-        String,
+        &'static str,
     );
     let mut solves: BTreeMap<Key, Vec<(f64, f64)>> = BTreeMap::new();
     for t in &native {
         let key = (
             t.task,
             t.run.clone(),
-            t.mode.clone(),
-            t.query_kind.clone(),
+            t.mode,
+            t.query_kind,
             t.query,
             t.step,
             t.source.clone(),
-            t.magnitude.clone(),
+            t.magnitude.name(),
         );
         solves
             .entry(key)
@@ -575,7 +577,7 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
     type Selects = fn(&Key) -> bool;
     let classes: [(&str, Style, Selects); 3] = [
         ("cold start", Style::line(colour(2)), |k| {
-            k.6 == "native" && k.2 == "cold" && k.3 != "trajectories"
+            k.6 == "native" && k.2 == Mode::Cold && k.3 != QueryKind::Trajectories
         }),
         (
             "warm from the hierarchy's located facet",
@@ -588,14 +590,15 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
             Style::line(colour(1)),
             |k| {
                 k.6 == "native"
-                    && k.2 == "warm"
-                    && k.3 == "trajectories"
+                    && k.2 == Mode::Warm
+                    && k.3 == QueryKind::Trajectories
                     && k.5.is_some_and(|s| s > 0)
             },
         ),
     ];
     let mags = magnitudes_with(r, |m| native.iter().any(|t| t.magnitude == m));
-    let tolerance = reference_run(r, "ray-shooting", None).and_then(|run| run.number("tolerance"));
+    let tolerance =
+        reference_run(r, SolverKind::RayShooting, None).and_then(|run| run.number("tolerance"));
     let mut panels = Vec::new();
     let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
     for m in &mags {
@@ -603,7 +606,7 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
         for (label, style, selects) in &classes {
             let seqs: Vec<Vec<(f64, f64)>> = solves
                 .iter()
-                .filter(|(k, _)| selects(k) && &k.7 == m)
+                .filter(|(k, _)| selects(k) && k.7 == m.name())
                 .map(|(_, v)| v.clone())
                 .collect();
             *counts.entry(label).or_default() += seqs.len();
@@ -623,7 +626,7 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
             ));
         }
         panels.push(Panel::fitted(
-            m.clone(),
+            m.name(),
             ("iterations (pivots and Newton steps)", ScaleChoice::Linear),
             ("certified gap upper/lower − 1", ScaleChoice::Log),
             series,
@@ -654,12 +657,12 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
 
 /// A family of runs for the Pareto view: one solver (and, for the hierarchy, own answer or
 /// refined), its runs differing in the settings the config gave.
-fn families(r: &Results) -> Vec<(String, Vec<&RunInfo>)> {
-    let mut out: Vec<(String, Vec<&RunInfo>)> = Vec::new();
+fn families(r: &Results) -> Vec<(String, Vec<&RunRecord>)> {
+    let mut out: Vec<(String, Vec<&RunRecord>)> = Vec::new();
     for run in &r.runs {
-        let family = match run.solver.as_str() {
-            "hierarchy" if is_own_answer(run) => "hierarchy, own answer".to_string(),
-            "hierarchy" => "hierarchy, refined".to_string(),
+        let family = match run.solver {
+            SolverKind::Hierarchy if is_own_answer(run) => "hierarchy, own answer".to_string(),
+            SolverKind::Hierarchy => "hierarchy, refined".to_string(),
             s => solver_name(s).to_string(),
         };
         match out.iter_mut().find(|(f, _)| *f == family) {
@@ -727,8 +730,8 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
             let mut pts = Vec::new();
             for run in runs {
                 let rows: Vec<_> = r
-                    .cold_rows(&run.label, Some(m))
-                    .filter(|row| success(&row.status) && row.rel_error.is_some())
+                    .cold_rows(&run.label, Some(*m))
+                    .filter(|row| row.status.is_success() && row.rel_error.is_some())
                     .collect();
                 let times: Vec<f64> = rows.iter().map(|row| row.time_us).collect();
                 let errs: Vec<f64> = rows
@@ -756,14 +759,14 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
         }
         // After k iterations: budget traces (the time of a solve with iteration limit k) and
         // native traces (time since the start of the solve), per traced solve, then medians.
-        type Solve = (usize, String, String, usize, Option<usize>);
+        type Solve = (usize, String, QueryKind, usize, Option<usize>);
         // (solver, source) → solve → its steps (k, time, error).
         type Steps = BTreeMap<Solve, Vec<(f64, f64, f64)>>;
         let mut k_series: BTreeMap<(String, String), Steps> = BTreeMap::new();
         for t in r
             .traces
             .iter()
-            .filter(|t| &t.magnitude == m && t.mode == "cold")
+            .filter(|t| &t.magnitude == m && t.mode == Mode::Cold)
         {
             let Some(run) = r.run(&t.run) else { continue };
             if t.source == "facet" || !run.is_default() {
@@ -779,9 +782,9 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
                 e.max(ERROR_FLOOR)
             });
             k_series
-                .entry((run.solver.clone(), t.source.clone()))
+                .entry((run.solver.name().to_string(), t.source.clone()))
                 .or_default()
-                .entry((t.task, t.run.clone(), t.query_kind.clone(), t.query, t.step))
+                .entry((t.task, t.run.clone(), t.query_kind, t.query, t.step))
                 .or_default()
                 .push((k as f64, t.time_us, e));
         }
@@ -796,6 +799,8 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
             } else {
                 "after k iterations (trace)"
             };
+            // Keyed by name so that the series keep the order of the names.
+            let solver: SolverKind = solver.parse().expect("written from a SolverKind");
             let c = fams
                 .iter()
                 .position(|(f, _)| f.starts_with(solver_name(solver)))
@@ -808,7 +813,7 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
             ));
         }
         panels.push(Panel::fitted(
-            m.clone(),
+            m.name(),
             ("time per query (µs)", ScaleChoice::Log),
             ("relative error |σ − σ*|/σ*", ScaleChoice::Log),
             series,
@@ -847,10 +852,10 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
 
 /// Figure 6: the linearized-cone LPs against their number of generators.
 pub fn linearized_cones(r: &Results) -> Outcome {
-    let lps: Vec<&RunInfo> = r
+    let lps: Vec<&RunRecord> = r
         .runs
         .iter()
-        .filter(|run| run.solver == "lp-inner" || run.solver == "lp-outer")
+        .filter(|run| run.solver == SolverKind::LpInner || run.solver == SolverKind::LpOuter)
         .collect();
     let counts: std::collections::BTreeSet<i64> = lps
         .iter()
@@ -864,7 +869,10 @@ pub fn linearized_cones(r: &Results) -> Outcome {
     let mut err_series = Vec::new();
     let mut time_series = Vec::new();
     let mut ok_series = Vec::new();
-    for (i, solver) in ["lp-inner", "lp-outer"].into_iter().enumerate() {
+    for (i, solver) in [SolverKind::LpInner, SolverKind::LpOuter]
+        .into_iter()
+        .enumerate()
+    {
         let mut e_pts = Vec::new();
         let mut t_pts = Vec::new();
         let mut s_pts = Vec::new();
@@ -881,12 +889,12 @@ pub fn linearized_cones(r: &Results) -> Outcome {
                 continue;
             }
             let errs = values(
-                rows.iter().copied().filter(|row| success(&row.status)),
+                rows.iter().copied().filter(|row| row.status.is_success()),
                 |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
             );
             e_pts.extend(point(k, errs));
             t_pts.extend(point(k, rows.iter().map(|row| row.time_us)));
-            let ok = rows.iter().filter(|row| success(&row.status)).count();
+            let ok = rows.iter().filter(|row| row.status.is_success()).count();
             s_pts.push(Point {
                 n: rows.len(),
                 ..Point::at(k, 100.0 * ok as f64 / rows.len() as f64)
@@ -902,7 +910,7 @@ pub fn linearized_cones(r: &Results) -> Outcome {
         time_series.push(Series::new(name, style, t_pts, Range::Band));
         ok_series.push(Series::new(name, style, s_pts, Range::None));
     }
-    if let Some(run) = reference_run(r, "socp", None) {
+    if let Some(run) = reference_run(r, SolverKind::Socp, None) {
         if let Some((y, n)) = median_time(r, &run.label, None) {
             time_series.push(Series::reference(
                 "SOCP (clarabel), exact cones (median)",
@@ -913,7 +921,7 @@ pub fn linearized_cones(r: &Results) -> Outcome {
         }
         let errs = values(
             r.cold_rows(&run.label, None)
-                .filter(|row| success(&row.status)),
+                .filter(|row| row.status.is_success()),
             |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
         );
         if let Some(p) = point(0.0, errs) {
@@ -954,7 +962,12 @@ pub fn linearized_cones(r: &Results) -> Outcome {
     if !panels.iter().any(Panel::has_data) {
         return skip("the LP runs have no cold queries");
     }
-    let mags = r.magnitudes.join(", ");
+    let mags = r
+        .magnitudes
+        .iter()
+        .map(|m| m.name())
+        .collect::<Vec<_>>()
+        .join(", ");
     Outcome::Drawn(Figure {
         name: "linearized-cones".into(),
         title: "Linearized friction cones: error and time against generators".into(),

@@ -22,6 +22,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, QueryKind};
 use crate::generate::{GeneratorSettings, generate};
+use crate::results::plan::{
+    self, DatasetRecord, GraspRecord, PlanRecord, ReferenceRecord, RunRecord,
+};
 use crate::trace::{TraceSource, has_facet_trace, has_native_trace};
 
 #[derive(Debug, Deserialize)]
@@ -234,46 +237,60 @@ impl Plan {
 
     /// The plan as recorded in a results folder (`plan.json`): everything a reader needs to
     /// interpret the rows without the config, and what `--resume` and `merge` compare.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "format": "graspbench-plan",
-            "version": 1,
-            "name": self.name,
-            "description": self.description,
-            "magnitudes": self.magnitudes.iter().map(|m| m.name()).collect::<Vec<_>>(),
-            "baseline": self.baseline,
-            "traces": self.traces,
-            "reference": {
-                "solver": "socp",
-                "tolerance": grasp_solvers::SocpSettings::REFERENCE_TOLERANCE,
-                "cross_check": "ray-shooting certified interval at the same tolerance",
+    pub fn to_record(&self) -> PlanRecord {
+        PlanRecord {
+            format: plan::FORMAT.to_string(),
+            version: plan::VERSION,
+            name: self.name.clone(),
+            description: self.description.clone(),
+            magnitudes: self.magnitudes.clone(),
+            baseline: self.baseline.clone(),
+            traces: self.traces.clone(),
+            reference: ReferenceRecord {
+                solver: "socp".to_string(),
+                tolerance: grasp_solvers::SocpSettings::REFERENCE_TOLERANCE,
+                cross_check: "ray-shooting certified interval at the same tolerance".to_string(),
             },
-            "datasets": self.datasets.iter().map(|d| serde_json::json!({
-                "name": d.name,
-                "source": d.source,
-                "fingerprint": d.fingerprint,
-                "kinds": d.kinds,
-                "limit": d.limit,
-                "grasps": d.dataset.grasps.iter().map(|g| serde_json::json!({
-                    "id": g.id,
-                    "contacts": g.grasp.len(),
-                    "directions": g.directions.len(),
-                    "tasks": g.tasks.len(),
-                    "trajectories": g.trajectories.iter().map(Vec::len).collect::<Vec<_>>(),
-                })).collect::<Vec<_>>(),
-            })).collect::<Vec<_>>(),
-            "runs": self.runs.iter().map(|r| serde_json::json!({
-                "label": r.label,
-                "solver": r.kind.name(),
-                "overrides": r.overrides,
-                "settings": r.choice.settings_json(),
-                "warm_settings": r.warm.map(|w| w.settings_json()),
-                "kinds": r.kinds,
-                "trace": r.trace,
-                "trace_preparation": r.trace_preparation,
-            })).collect::<Vec<_>>(),
-            "tasks": self.tasks().len(),
-        })
+            datasets: self
+                .datasets
+                .iter()
+                .map(|d| DatasetRecord {
+                    name: d.name.clone(),
+                    source: d.source.clone(),
+                    fingerprint: d.fingerprint.clone(),
+                    kinds: d.kinds.clone(),
+                    limit: d.limit,
+                    grasps: d
+                        .dataset
+                        .grasps
+                        .iter()
+                        .map(|g| GraspRecord {
+                            id: g.id.clone(),
+                            contacts: g.grasp.len(),
+                            directions: g.directions.len(),
+                            tasks: g.tasks.len(),
+                            trajectories: g.trajectories.iter().map(Vec::len).collect(),
+                        })
+                        .collect(),
+                })
+                .collect(),
+            runs: self
+                .runs
+                .iter()
+                .map(|r| RunRecord {
+                    label: r.label.clone(),
+                    solver: r.kind,
+                    overrides: r.overrides.clone(),
+                    settings: r.choice.settings_json(),
+                    warm_settings: r.warm.map(|w| w.settings_json()),
+                    kinds: r.kinds.clone(),
+                    trace: r.trace,
+                    trace_preparation: r.trace_preparation,
+                })
+                .collect(),
+            tasks: self.tasks().len(),
+            shard: None,
+        }
     }
 }
 
