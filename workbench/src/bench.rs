@@ -16,72 +16,138 @@
 //! run cold.
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::BufWriter;
+use std::path::Path;
 use std::time::Instant;
 
 use grasp_solvers::random::{GraspSampler, Shape, wrench_directions};
-use grasp_solvers::{PreparedGrasp, SocpSettings, Solution, SolverChoice, Status, verify};
+use grasp_solvers::{
+    Magnitude, PreparedGrasp, SocpSettings, Solution, SolverChoice, Status, verify,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::cli::{BenchArgs, Format, ShapeArg};
+use crate::config::is_warm;
 use crate::reference::Reference;
+use crate::results::rows::{Mode, QueryKind, Row, TaskKey, by_name};
 use crate::stats::{max, median, quantile};
 use crate::table::{Table, sci};
 
+/// JSON writes a NaN statistic (nothing to measure) as `null`; it reads back as NaN.
+fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// Per-solver summary, as printed and as written in JSON.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SolverSummary {
+    /// The solver's label (`NAME`, or `NAME+warm` in trajectory mode).
     pub solver: String,
+    /// Median query time (µs).
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_us: f64,
+    /// p90 query time (µs).
+    #[serde(deserialize_with = "nan_if_null")]
     pub p90_us: f64,
+    /// p99 query time (µs).
+    #[serde(deserialize_with = "nan_if_null")]
     pub p99_us: f64,
+    /// Median preparation time per grasp (ms).
+    #[serde(deserialize_with = "nan_if_null")]
     pub prepare_median_ms: f64,
+    /// Queries solved (at full or reduced accuracy).
     pub solved: usize,
+    /// Queries.
     pub cases: usize,
+    /// Median relative error against σ* over solved queries.
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_rel_error: f64,
+    /// Worst relative error.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_rel_error: f64,
+    /// Worst `verify` residual.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_residual: f64,
+    /// Worst `verify` cone violation.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_cone_violation: f64,
+    /// Median time over the first solver's median time.
+    #[serde(deserialize_with = "nan_if_null")]
     pub ratio_to_first: f64,
+    /// Median iterations.
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_iterations: f64,
+    /// Median oracle calls.
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_oracle_calls: f64,
     /// Facets of a precomputed polytope examined per query (the hierarchy's locators).
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_facets_visited: f64,
     /// Certified gap of the located facet before refinement: median and worst (NaN for methods
     /// without a precomputed polytope).
+    #[serde(deserialize_with = "nan_if_null")]
     pub median_located_gap: f64,
+    /// Worst located gap.
+    #[serde(deserialize_with = "nan_if_null")]
     pub max_located_gap: f64,
+    /// Queries per status.
     pub statuses: std::collections::BTreeMap<String, usize>,
 }
 
-#[derive(Debug, Serialize)]
-struct BenchReport {
-    command: String,
-    version: &'static str,
-    contacts: usize,
-    grasps: usize,
-    wrenches: usize,
-    magnitude: &'static str,
-    seed: u64,
-    tolerance: Option<f64>,
-    generators: Option<usize>,
+/// The summary of one bench run (`--format json`), read back by `reproduce`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct BenchSummary {
+    /// The command line.
+    pub command: String,
+    /// graspbench's version.
+    pub version: String,
+    /// Contacts per grasp.
+    pub contacts: usize,
+    /// Grasps.
+    pub grasps: usize,
+    /// Wrenches per grasp.
+    pub wrenches: usize,
+    /// Magnitude.
+    #[serde(with = "by_name")]
+    pub magnitude: Magnitude,
+    /// Seed of every draw.
+    pub seed: u64,
+    /// `--tolerance`, if given.
+    pub tolerance: Option<f64>,
+    /// `--generators`, if given.
+    pub generators: Option<usize>,
     /// Trajectory mode: the step of the walk (None: independent uniform directions).
-    trajectory_step: Option<f64>,
-    rejected_draws: usize,
-    reference: ReferenceInfo,
-    solvers: Vec<SolverSummary>,
+    pub trajectory_step: Option<f64>,
+    /// Grasp draws the sampler rejected.
+    pub rejected_draws: usize,
+    /// The reference.
+    pub reference: ReferenceInfo,
+    /// Per solver, in the order given.
+    pub solvers: Vec<SolverSummary>,
 }
 
-#[derive(Debug, Serialize)]
-struct ReferenceInfo {
-    solver: &'static str,
-    tolerance: f64,
+impl BenchSummary {
+    /// Reads a summary `bench --format json` wrote.
+    pub fn load(path: &Path) -> Result<BenchSummary, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+}
+
+/// The reference of a bench run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ReferenceInfo {
+    /// The solver (`socp`).
+    pub solver: String,
+    /// Its tolerance.
+    pub tolerance: f64,
     /// Queries whose reference did not solve (their errors are not counted).
-    failures: usize,
+    pub failures: usize,
     /// Queries whose SOCP σ fell outside ray shooting's certified interval (see [`Reference`]).
-    disagreements: usize,
+    pub disagreements: usize,
 }
 
 #[derive(Default)]
@@ -140,17 +206,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     }
     let sampled = sampler.sample_many(args.seed, args.grasps)?;
     let rejected_draws = sampled.iter().map(|s| s.rejected).sum();
+    // The raw rows are a sweep's `rows.csv` records: task = grasp index, dataset `bench`.
     let mut raw = match &args.raw {
         Some(path) => {
             let file =
                 File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-            let mut w = BufWriter::new(file);
-            writeln!(
-                w,
-                "grasp,wrench,solver,status,time_us,sigma,reference,rel_error,residual,cone_violation,iterations,oracle_calls,lower_bound,upper_bound"
-            )
-            .map_err(|e| e.to_string())?;
-            Some(w)
+            Some(csv::Writer::from_writer(BufWriter::new(file)))
         }
         None => None,
     };
@@ -185,7 +246,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             None => wrench_directions(&s.grasp, args.wrenches, &mut wrench_rng),
         };
         for (j, d) in wrenches.iter().enumerate() {
-            let sigma_star = reference.sigma(d)?;
+            let (sigma_star, outcome) = reference.judge(d)?;
             if sigma_star.is_none() {
                 reference_failures += 1;
             }
@@ -193,7 +254,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 let k = (j + r) % choices.len();
                 let start = Instant::now();
                 let result = prepared[k].solve_into(d, &mut answers[k]);
-                let elapsed_us = start.elapsed().as_secs_f64() * 1e6;
+                let elapsed = start.elapsed();
+                let elapsed_us = elapsed.as_secs_f64() * 1e6;
                 result.map_err(|e| format!("{}: {e}", choices[k].0))?;
                 let sol = &answers[k];
                 let out = &mut samples[k];
@@ -208,7 +270,6 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 *out.statuses
                     .entry(sol.status.name().to_string())
                     .or_default() += 1;
-                let mut rel_error = f64::NAN;
                 let mut check = None;
                 if sol.status.is_solved() {
                     out.solved += 1;
@@ -216,34 +277,43 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     out.residuals.push(v.residual);
                     out.cone_violations.push(v.cone_violation);
                     if let (Some(sigma), Some(star)) = (sol.sigma, sigma_star) {
-                        rel_error = (sigma - star).abs() / star;
-                        out.rel_errors.push(rel_error);
+                        out.rel_errors.push((sigma - star).abs() / star);
                     }
                     check = Some(v);
                 }
                 if let Some(w) = raw.as_mut() {
-                    let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-                    writeln!(
-                        w,
-                        "{g},{j},{},{},{:.3},{},{},{},{},{},{},{},{},{}",
-                        choices[k].0,
-                        sol.status,
-                        elapsed_us,
-                        opt(sol.sigma),
-                        opt(sigma_star),
-                        if rel_error.is_nan() {
-                            String::new()
+                    let (label, choice) = &choices[k];
+                    let key = TaskKey {
+                        task: g,
+                        dataset: "bench".to_string(),
+                        grasp: g.to_string(),
+                        contacts: s.grasp.len(),
+                        magnitude: args.magnitude,
+                        run: label.clone(),
+                        solver: choice.kind(),
+                        mode: if is_warm(choice) {
+                            Mode::Warm
                         } else {
-                            rel_error.to_string()
+                            Mode::Cold
                         },
-                        opt(check.map(|v| v.residual)),
-                        opt(check.map(|v| v.cone_violation)),
-                        sol.iterations,
-                        sol.oracle_calls,
-                        opt(sol.lower_bound),
-                        opt(sol.upper_bound),
-                    )
-                    .map_err(|e| e.to_string())?;
+                    };
+                    let (kind, query, step) = match args.trajectory {
+                        Some(_) => (QueryKind::Trajectories, 0, Some(j)),
+                        None => (QueryKind::Directions, j, None),
+                    };
+                    let mut row = Row {
+                        reference: sigma_star,
+                        reference_status: outcome.name().to_string(),
+                        // In µs to the nanosecond, as the sweep writes it.
+                        time_us: elapsed.as_nanos() as f64 / 1e3,
+                        ..key.row(kind, query, step)
+                    };
+                    let check = check.or_else(|| {
+                        (!sol.contacts.is_empty())
+                            .then(|| verify(prepared[k].wrench_set(), d, &sol.contacts))
+                    });
+                    row.record(sol, sigma_star, check);
+                    w.serialize(&row).map_err(|e| e.to_string())?;
                 }
             }
         }
@@ -262,20 +332,20 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     for s in &mut summaries {
         s.ratio_to_first = s.median_us / first;
     }
-    let report = BenchReport {
+    let report = BenchSummary {
         command: std::env::args().collect::<Vec<_>>().join(" "),
-        version: env!("CARGO_PKG_VERSION"),
+        version: env!("CARGO_PKG_VERSION").to_string(),
         contacts: args.contacts,
         grasps: args.grasps,
         wrenches: args.wrenches,
-        magnitude: args.magnitude.name(),
+        magnitude: args.magnitude,
         seed: args.seed,
         tolerance: args.settings.tolerance,
         generators: args.settings.generators,
         trajectory_step: args.trajectory,
         rejected_draws,
         reference: ReferenceInfo {
-            solver: "socp",
+            solver: "socp".to_string(),
             tolerance: SocpSettings::REFERENCE_TOLERANCE,
             failures: reference_failures,
             disagreements: reference_disagreements,
@@ -315,7 +385,7 @@ fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
     }
 }
 
-fn text(r: &BenchReport) -> String {
+fn text(r: &BenchSummary) -> String {
     let mut out = format!(
         "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} ({} failures, {} outside ray-shooting's certified bounds)\n",
         r.contacts,

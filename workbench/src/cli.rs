@@ -382,6 +382,11 @@ pub struct ReproduceArgs {
     /// Worker threads of the sweeps (default: every core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// A folder of `bench --format json` summaries (the dedicated hierarchy benchmark, for
+    /// example results/2026-12-13-hierarchy/out) whose medians the README quotes beside the
+    /// sweep's (default: none).
+    #[arg(long, value_name = "DIR")]
+    pub bench: Option<PathBuf>,
 }
 
 fn parse_numbers(s: &str, count: usize, what: &str) -> Result<Vec<f64>, String> {

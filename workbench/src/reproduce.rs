@@ -23,6 +23,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::bench::BenchSummary;
 use crate::cli::{ReproduceArgs, SweepArgs};
 use crate::plot::data::point;
 use crate::plot::figures::{self, short};
@@ -38,8 +39,6 @@ use grasp_solvers::{Magnitude, SolverKind};
 pub const FULL_CONFIG: &str = "sweeps/reproduce.toml";
 /// The quick run's.
 pub const QUICK_CONFIG: &str = "sweeps/reproduce-quick.toml";
-/// The dedicated hierarchy benchmark whose tables the README quotes (read if present).
-pub const HIERARCHY_RESULTS: &str = "results/2026-12-13-hierarchy/out";
 
 /// The paper's real-time budget per query (µs).
 const REAL_TIME_US: f64 = 1000.0;
@@ -135,13 +134,19 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     let written = plot::plot_folder(&layout.results, &layout.figures, &layout.tables)?;
     let r = Results::load(&layout.results)?;
     let claims = evaluate(&r);
-    let bench = hierarchy_bench(Path::new(HIERARCHY_RESULTS));
+    let bench = match &a.bench {
+        Some(dir) if !dir.is_dir() => {
+            return Err(format!("--bench: {} is not a folder", dir.display()));
+        }
+        Some(dir) => hierarchy_bench(dir),
+        None => Vec::new(),
+    };
     write_atomic(
         &layout.results.join("claims.md"),
         claims_table(&claims).as_bytes(),
     )?;
     write_atomic(&layout.results.join("claims.csv"), &claims_csv(&claims)?)?;
-    let readme = readme(&r, &layout, a.quick, &claims, &written, &bench);
+    let readme = readme(&r, &layout, a, &claims, &written, &bench);
     write_atomic(&layout.figures.join("README.md"), readme.as_bytes())?;
     print!("{}", plot::summary(&written));
     println!(
@@ -568,38 +573,31 @@ pub fn hierarchy_bench(dir: &Path) -> Vec<BenchLine> {
     files.sort();
     let mut out = Vec::new();
     for f in files {
-        let Ok(v) = store::read_json(&f) else {
+        // Other JSON files in the folder are not bench summaries: left out.
+        let Ok(summary) = BenchSummary::load(&f) else {
             continue;
         };
-        let Some(solvers) = v["solvers"].as_array() else {
-            continue;
-        };
-        let field = |s: &serde_json::Value, k: &str| s[k].as_f64();
+        let solvers = &summary.solvers;
+        let present = |x: f64| (!x.is_nan()).then_some(x);
         let medians = solvers
             .iter()
-            .filter_map(|s| Some((s["solver"].as_str()?.to_string(), field(s, "median_us")?)))
+            .filter_map(|s| Some((s.solver.clone(), present(s.median_us)?)))
             .collect();
         let iterations = solvers
             .iter()
-            .filter_map(|s| {
-                Some((
-                    s["solver"].as_str()?.to_string(),
-                    field(s, "median_iterations")?,
-                ))
-            })
+            .filter_map(|s| Some((s.solver.clone(), present(s.median_iterations)?)))
             .collect();
         let hierarchy_visited = solvers
             .iter()
-            .find(|s| s["solver"] == "hierarchy")
-            .and_then(|s| field(s, "median_facets_visited"))
-            .unwrap_or(f64::NAN);
+            .find(|s| s.solver == SolverKind::Hierarchy.name())
+            .map_or(f64::NAN, |s| s.median_facets_visited);
         out.push(BenchLine {
             file: f
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default(),
-            magnitude: v["magnitude"].as_str().unwrap_or("").to_string(),
-            tolerance: v["tolerance"].as_f64().unwrap_or(f64::NAN),
+            magnitude: summary.magnitude.name().to_string(),
+            tolerance: summary.tolerance.unwrap_or(f64::NAN),
             medians,
             hierarchy_visited,
             iterations,
@@ -668,19 +666,22 @@ fn mechanism(r: &Results, c: &Compared) -> Option<String> {
 fn readme(
     r: &Results,
     layout: &Layout,
-    quick: bool,
+    args: &ReproduceArgs,
     claims: &[Claim],
     written: &[Written],
     bench: &[BenchLine],
 ) -> String {
+    let quick = args.quick;
     let provenance = Provenance::load(&layout.results.join(store::PROVENANCE)).ok();
     let session = provenance.as_ref().and_then(|p| p.sessions.first());
     let mut s = String::new();
-    let command = if quick {
-        "graspbench reproduce --quick"
-    } else {
-        "graspbench reproduce"
-    };
+    let mut command = String::from("graspbench reproduce");
+    if quick {
+        command += " --quick";
+    }
+    if let Some(dir) = &args.bench {
+        let _ = write!(command, " --bench {}", dir.display());
+    }
     let _ = writeln!(s, "# paper-figures\n");
     let _ = writeln!(
         s,
@@ -789,7 +790,7 @@ fn readme(
             }
         }
         if *name == "hierarchy-query-time" {
-            s += &disagreement(claims, &mechanisms, bench);
+            s += &disagreement(claims, &mechanisms, bench, args.bench.as_deref());
         }
         if *name == "hierarchy-build-cost" {
             s += &build_summary(r);
@@ -799,7 +800,12 @@ fn readme(
 }
 
 /// The "where we disagree and why" paragraphs of the speed claims.
-fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) -> String {
+fn disagreement(
+    claims: &[Claim],
+    mechanisms: &[String],
+    bench: &[BenchLine],
+    bench_dir: Option<&Path>,
+) -> String {
     let mut s = String::new();
     let rs = claims.iter().find(|c| c.key == "vs-ray-shooting");
     let socp = claims.iter().find(|c| c.key == "vs-optimization");
@@ -828,10 +834,11 @@ fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) ->
             "- *Against general-purpose optimization.* The SOCP here is clarabel, an interior-point solver, re-solved cold per wrench on a problem built once per grasp: a strong general-purpose baseline. The ratio is what the table says, measured on the same queries in the same sweep.\n"
         );
     }
-    if !bench.is_empty() {
+    if let Some(bench_dir) = bench_dir.filter(|_| !bench.is_empty()) {
         let _ = writeln!(
             s,
-            "The dedicated hierarchy benchmark (`{HIERARCHY_RESULTS}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process, interleaved) says the same with more queries; its medians and ratios, read from its JSON summaries:\n"
+            "The dedicated hierarchy benchmark (`{}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process, interleaved) says the same with more queries; its medians and ratios, read from its JSON summaries:\n",
+            bench_dir.display()
         );
         s += &bench_table(bench);
         s.push('\n');

@@ -11,7 +11,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use grasp_solvers::{Magnitude, SolverKind, Status};
+use grasp_solvers::{Magnitude, Solution, SolverKind, Status, Verification};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 pub use crate::data::dataset::QueryKind;
@@ -347,6 +347,32 @@ pub struct Row {
     pub time_us: f64,
     /// The error message for `error` and `prepare-failed` rows.
     pub note: String,
+}
+
+impl Row {
+    /// Records a solve's answer: its status, σ, bounds and effort, the relative error against
+    /// σ* (when σ* > 0), and `verify`'s residual and cone violation of its forces (`check`, when
+    /// it returned forces). The one place both `sweep` and `bench` fill a row from a solution.
+    pub fn record(&mut self, sol: &Solution, sigma_star: Option<f64>, check: Option<Verification>) {
+        self.status = RowStatus::Solver(sol.status);
+        self.sigma = sol.sigma;
+        self.lower_bound = sol.lower_bound;
+        self.upper_bound = sol.upper_bound;
+        self.gap = sol.relative_gap();
+        self.iterations = sol.iterations;
+        self.oracle_calls = sol.oracle_calls;
+        self.facets_visited = sol.facets_visited;
+        self.located_gap = sol.located_gap;
+        if let (Some(s), Some(star)) = (sol.sigma, sigma_star)
+            && star > 0.0
+        {
+            self.rel_error = Some((s - star).abs() / star);
+        }
+        if let Some(v) = check {
+            self.residual = Some(v.residual);
+            self.cone_violation = Some(v.cone_violation);
+        }
+    }
 }
 
 impl Default for Row {

@@ -64,11 +64,6 @@ impl Reference {
         })
     }
 
-    /// σ* for `d`, or `None` when the SOCP did not solve.
-    pub fn sigma(&mut self, d: &Wrench) -> Result<Option<f64>, String> {
-        Ok(self.judge(d)?.0)
-    }
-
     /// σ* for `d` with how the cross-check went.
     pub fn judge(&mut self, d: &Wrench) -> Result<(Option<f64>, ReferenceOutcome), String> {
         let socp = self.socp.solve(d).map_err(|e| e.to_string())?;

@@ -302,25 +302,8 @@ fn answer(slot: &mut Slot, d: &Wrench, mut row: Row, sigma_star: Option<f64>) ->
         row.note = one_line(&e.to_string());
         return row;
     }
-    row.status = RowStatus::Solver(sol.status);
-    row.sigma = sol.sigma;
-    row.lower_bound = sol.lower_bound;
-    row.upper_bound = sol.upper_bound;
-    row.gap = sol.relative_gap();
-    row.iterations = sol.iterations;
-    row.oracle_calls = sol.oracle_calls;
-    row.facets_visited = sol.facets_visited;
-    row.located_gap = sol.located_gap;
-    if let (Some(s), Some(star)) = (sol.sigma, sigma_star)
-        && star > 0.0
-    {
-        row.rel_error = Some((s - star).abs() / star);
-    }
-    if !sol.contacts.is_empty() {
-        let v = verify(prepared.wrench_set(), d, &sol.contacts);
-        row.residual = Some(v.residual);
-        row.cone_violation = Some(v.cone_violation);
-    }
+    let check = (!sol.contacts.is_empty()).then(|| verify(prepared.wrench_set(), d, &sol.contacts));
+    row.record(sol, sigma_star, check);
     row
 }
 
