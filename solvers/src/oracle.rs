@@ -69,12 +69,16 @@ pub trait SupportOracle {
 /// guards against mistakes (a basis or file for another grasp), not against forgery, which the
 /// checks of every point against the oracle do.
 pub(crate) fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
+    fnv1a_bytes(words.into_iter().flat_map(u64::to_le_bytes))
+}
+
+/// FNV-1a, 64 bits, over bytes (the words of [`fnv1a`] are hashed as their little-endian
+/// bytes): also the workbench's fingerprint of a dataset file. Identity, not security.
+pub fn fnv1a_bytes(bytes: impl IntoIterator<Item = u8>) -> u64 {
     let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    for word in words {
-        for byte in word.to_le_bytes() {
-            hash ^= u64::from(byte);
-            hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
-        }
+    for byte in bytes {
+        hash ^= u64::from(byte);
+        hash = hash.wrapping_mul(0x0000_0100_0000_01b3);
     }
     hash
 }

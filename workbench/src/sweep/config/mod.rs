@@ -294,14 +294,12 @@ impl Plan {
     }
 }
 
-/// FNV-1a, 64 bits: a fingerprint of a dataset's bytes (identity, not security).
+/// A fingerprint of a dataset's bytes: the library's FNV-1a 64 in hex (identity, not security).
 pub fn fingerprint(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
+    format!(
+        "{:016x}",
+        grasp_solvers::oracle::fnv1a_bytes(bytes.iter().copied())
+    )
 }
 
 /// Reads and checks a sweep configuration file.
@@ -789,6 +787,14 @@ generate = { seed = 1, family = { contacts = [4, 4], count = 1 }, queries = { di
     fn err(body: &str) -> String {
         let text = format!("name = \"t\"\n{body}");
         parse(&text).unwrap_err()
+    }
+
+    #[test]
+    fn fingerprints_are_fnv1a_64() {
+        // The published FNV-1a 64 test vectors (Fowler, Noll, Vo).
+        assert_eq!(fingerprint(b""), "cbf29ce484222325");
+        assert_eq!(fingerprint(b"a"), "af63dc4c8601ec8c");
+        assert_eq!(fingerprint(b"foobar"), "85944171f73967e8");
     }
 
     #[test]
