@@ -4,18 +4,14 @@
 #   results/2026-12-13-baselines/run.sh
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=../provenance.sh
+source "$here/../provenance.sh"
 cd "$here/../.."
 cargo build --release -q -p grasp-workbench
 bench=target/release/graspbench
 out="$here/out"
 mkdir -p "$out"
-{
-  echo "commit: $(git rev-parse HEAD 2>/dev/null || echo unknown)"
-  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "rustc: $(rustc --version)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')"
-  echo "cores: $(nproc)"
-} > "$out/machine.txt"
+provenance "$out/machine.txt"
 
 run() { # name, then graspbench bench arguments
   local name=$1; shift

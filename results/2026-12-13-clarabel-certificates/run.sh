@@ -8,6 +8,8 @@
 # into the old tree (they only draw grasps; the solvers are the old ones).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=../provenance.sh
+source "$here/../provenance.sh"
 root="$here/../.."
 cd "$root"
 before="${BEFORE:-b0177ac}"
@@ -16,14 +18,7 @@ mkdir -p "$out"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 
-{
-  echo "after: $(git rev-parse HEAD 2>/dev/null || echo unknown)"
-  echo "before: $(git rev-parse "$before")"
-  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "rustc: $(rustc --version)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')"
-  echo "cores: $(nproc)"
-} > "$out/machine.txt"
+provenance "$out/machine.txt" "before: $(git rev-parse "$before")"
 
 # The old tree, with the stress generator and the status example grafted on.
 git archive "$before" | tar -x -C "$tmp"

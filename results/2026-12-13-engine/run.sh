@@ -5,6 +5,8 @@
 #   results/2026-12-13-engine/run.sh
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=../provenance.sh
+source "$here/../provenance.sh"
 root="$here/../.."
 cd "$root"
 cargo build --release -q -p grasp-workbench
@@ -16,15 +18,7 @@ trap 'git -C "$root" worktree remove --force "$before_tree"' EXIT
 before="$before_tree/target/release/graspbench"
 out="$here/out"
 mkdir -p "$out"
-{
-  echo "commit: $(git rev-parse HEAD) (before: 04b7af4)"
-  echo "dirty: $(test -z "$(git status --porcelain)" && echo no || echo yes)"
-  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "rustc: $(rustc --version)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')"
-  echo "cores: $(nproc)"
-  echo "load: $(cut -d' ' -f1-3 /proc/loadavg)"
-} > "$out/machine.txt"
+provenance "$out/machine.txt" "before: 04b7af4"
 args=(--contacts 4 --grasps 20 --wrenches 100 --solvers socp,ray-shooting --tolerance 1e-6)
 for round in 1 2; do
   for which in before after; do

@@ -5,16 +5,13 @@
 # code. Run from anywhere: results/2026-12-13-final-statuses/run.sh
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=../provenance.sh
+source "$here/../provenance.sh"
 cd "$here/../.."
 cargo build --release -q -p grasp-solvers --example stress_statuses
 out="$here/out"
 mkdir -p "$out"
-{
-  echo "commit: $(git rev-parse HEAD)"
-  echo "dirty: $(test -z "$(git status --porcelain -- solvers workbench Cargo.toml Cargo.lock)" && echo no || echo yes)"
-  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //'), $(nproc) cores"
-} > "$out/machine.txt"
+provenance "$out/machine.txt"
 target/release/examples/stress_statuses > "$out/stress-statuses.txt"
 target/release/examples/stress_statuses 5 120 4 clustered 20 > "$out/stress-clustered-many.txt"
 cargo test --release -q -p grasp-solvers --test differential -- --nocapture --test-threads 1 \

@@ -8,19 +8,14 @@
 # script writes them again.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
+# shellcheck source=../provenance.sh
+source "$here/../provenance.sh"
 cd "$here/../.."
 cargo build --release -q -p grasp-workbench
 g=target/release/graspbench
 out="$here/out"
 mkdir -p "$out"
-{
-  echo "commit: $(git rev-parse HEAD 2>/dev/null || echo unknown)"
-  echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "rustc: $(rustc --version)"
-  echo "cpu: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //')"
-  echo "cores: $(nproc)"
-  echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)"
-} > "$out/machine.txt"
+provenance "$out/machine.txt"
 
 rm -rf "$here/every-solver" "$here/every-solver-1-thread"
 "$g" sweep sweeps/every-solver.toml --out "$here/every-solver" --threads 2
