@@ -72,8 +72,9 @@ pub(crate) fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
     fnv1a_bytes(words.into_iter().flat_map(u64::to_le_bytes))
 }
 
-/// FNV-1a, 64 bits, over bytes (the words of [`fnv1a`] are hashed as their little-endian
-/// bytes): also the workbench's fingerprint of a dataset file. Identity, not security.
+/// FNV-1a, 64 bits, over bytes (a set's fingerprint hashes its definition's 64-bit words as
+/// their little-endian bytes): also the workbench's fingerprint of a dataset file. Identity, not
+/// security.
 pub fn fnv1a_bytes(bytes: impl IntoIterator<Item = u8>) -> u64 {
     let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
     for byte in bytes {

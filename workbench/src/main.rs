@@ -4,12 +4,11 @@
 //! arguments, each command lives in its own module, and every failure reaches the user as one line
 //! on stderr with a non-zero exit code.
 //!
-//! Commands: `solve` (one grasp, one wrench), `bench` (solvers against each other on seeded
-//! queries), `generate` (datasets, [`dataset`]), `sweep` (grids into a resumable results folder:
-//! [`config`], [`sweep`], [`store`], [`trace`], [`provenance`]), `merge` (shards of a sweep) and
-//! `report` (tables from a results folder), `plot` (SVG figures from a results folder, [`plot`]),
-//! `draw` (a picture of a grasp and its forces) and `reproduce` (every sweep, table and figure
-//! behind the paper's claims).
+//! Folders by concern: [`data`] (datasets and their generator: `generate`), [`sweep`] (the
+//! configuration, the run, traces, the reference and `merge`), [`results`] (a results folder's
+//! typed records, its one reader [`results::Results`], the store and provenance), [`plot`]
+//! (figures). The other commands sit at the top: `solve`, `build`, `bench`, `report`, `draw` and
+//! `reproduce` (every sweep, table and figure behind the paper's claims).
 
 mod bench;
 mod build;
@@ -25,6 +24,7 @@ mod stats;
 mod sweep;
 mod table;
 
+// Short paths for the modules every folder uses (`crate::store`, `crate::config`, …).
 use data::{dataset, generate};
 use results::{provenance, store};
 use sweep::{config, merge, reference, trace};
