@@ -35,6 +35,11 @@ use crate::results::rows::{Mode, QueryKind, Row, TaskKey, by_name};
 use crate::stats::{max, median, quantile};
 use crate::table::{Table, sci};
 
+/// A statistic older summaries do not have.
+fn nan() -> f64 {
+    f64::NAN
+}
+
 /// JSON writes a NaN statistic (nothing to measure) as `null`; it reads back as NaN.
 fn nan_if_null<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
@@ -46,57 +51,60 @@ pub struct SolverSummary {
     /// The solver's label (`NAME`, or `NAME+warm` in trajectory mode).
     pub solver: String,
     /// Median query time (µs).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_us: f64,
     /// p90 query time (µs).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub p90_us: f64,
     /// p99 query time (µs).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub p99_us: f64,
     /// Median preparation time per grasp (ms).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub prepare_median_ms: f64,
     /// Queries solved (at full or reduced accuracy).
+    #[serde(default)]
     pub solved: usize,
     /// Queries.
     pub cases: usize,
     /// Median relative error against σ* over solved queries.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_rel_error: f64,
     /// Worst relative error.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub max_rel_error: f64,
     /// Worst `verify` residual.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub max_residual: f64,
     /// Worst `verify` cone violation.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub max_cone_violation: f64,
     /// Median time over the first solver's median time.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub ratio_to_first: f64,
     /// Median iterations.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_iterations: f64,
     /// Median oracle calls.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_oracle_calls: f64,
     /// Facets of a precomputed polytope examined per query (the hierarchy's locators).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_facets_visited: f64,
     /// Certified gap of the located facet before refinement: median and worst (NaN for methods
     /// without a precomputed polytope).
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_located_gap: f64,
     /// Worst located gap.
-    #[serde(deserialize_with = "nan_if_null")]
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub max_located_gap: f64,
     /// Queries per status.
+    #[serde(default)]
     pub statuses: std::collections::BTreeMap<String, usize>,
 }
 
-/// The summary of one bench run (`--format json`), read back by `reproduce`.
+/// The summary of one bench run (`--format json`), read back by `reproduce`. Fields added since
+/// the first summaries read back as NaN, zero or empty when a committed file lacks them.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct BenchSummary {
     /// The command line.
@@ -121,6 +129,7 @@ pub struct BenchSummary {
     /// Trajectory mode: the step of the walk (None: independent uniform directions).
     pub trajectory_step: Option<f64>,
     /// Grasp draws the sampler rejected.
+    #[serde(default)]
     pub rejected_draws: usize,
     /// The reference.
     pub reference: ReferenceInfo,
@@ -442,4 +451,50 @@ fn text(r: &BenchSummary) -> String {
     }
     out += &t.render();
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn committed_summaries_read_back_typed() {
+        let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../results");
+        let mut read = 0;
+        for run in std::fs::read_dir(&results).unwrap() {
+            let Ok(entries) = std::fs::read_dir(run.unwrap().path().join("out")) else {
+                continue;
+            };
+            for f in entries {
+                let path = f.unwrap().path();
+                if path.extension().is_none_or(|x| x != "json") {
+                    continue;
+                }
+                let text = std::fs::read_to_string(&path).unwrap();
+                let raw: serde_json::Value = serde_json::from_str(&text).unwrap();
+                if raw.get("solvers").is_none() {
+                    continue; // not a bench summary
+                }
+                let summary = BenchSummary::load(&path).unwrap();
+                assert_eq!(
+                    summary.solvers.len(),
+                    raw["solvers"].as_array().unwrap().len()
+                );
+                for (typed, raw) in summary
+                    .solvers
+                    .iter()
+                    .zip(raw["solvers"].as_array().unwrap())
+                {
+                    assert!(typed.cases > 0 && typed.solved <= typed.cases);
+                    // null (a statistic with nothing to measure) reads back as NaN.
+                    assert_eq!(
+                        typed.median_located_gap.is_nan(),
+                        raw["median_located_gap"].is_null()
+                    );
+                }
+                read += 1;
+            }
+        }
+        assert!(read > 0, "no committed bench summary found");
+    }
 }
