@@ -23,19 +23,22 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::bench::BenchSummary;
 use crate::cli::{ReproduceArgs, SweepArgs};
-use crate::plot::data::{Results, RunInfo, point, success};
+use crate::plot::data::point;
 use crate::plot::figures::{self, short};
 use crate::plot::{self, Written};
 use crate::provenance::Provenance;
+use crate::results::Results;
+use crate::results::plan::{PlanRecord, RunRecord};
+use crate::results::rows::{Mode, PrepareStatus, RowStatus};
 use crate::store::{self, write_atomic};
+use grasp_solvers::{Magnitude, SolverKind};
 
 /// The full run's configuration, relative to the repository root.
 pub const FULL_CONFIG: &str = "sweeps/reproduce.toml";
 /// The quick run's.
 pub const QUICK_CONFIG: &str = "sweeps/reproduce-quick.toml";
-/// The dedicated hierarchy benchmark whose tables the README quotes (read if present).
-pub const HIERARCHY_RESULTS: &str = "results/2026-12-13-hierarchy/out";
 
 /// The paper's real-time budget per query (µs).
 const REAL_TIME_US: f64 = 1000.0;
@@ -78,8 +81,7 @@ fn clear_previous(dir: &Path, sweep_name: &str) -> Result<(), String> {
         return Ok(());
     }
     let plan = dir.join(store::PLAN);
-    let same = plan.exists()
-        && store::read_json(&plan).is_ok_and(|p| p["name"].as_str() == Some(sweep_name));
+    let same = plan.exists() && PlanRecord::load(&plan).is_ok_and(|p| p.name == sweep_name);
     let empty = std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none());
     if !same && !empty {
         return Err(format!(
@@ -133,13 +135,19 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     let written = plot::plot_folder(&layout.results, &layout.figures, &layout.tables)?;
     let r = Results::load(&layout.results)?;
     let claims = evaluate(&r);
-    let bench = hierarchy_bench(Path::new(HIERARCHY_RESULTS));
+    let bench = match &a.bench {
+        Some(dir) if !dir.is_dir() => {
+            return Err(format!("--bench: {} is not a folder", dir.display()));
+        }
+        Some(dir) => hierarchy_bench(dir),
+        None => Vec::new(),
+    };
     write_atomic(
         &layout.results.join("claims.md"),
         claims_table(&claims).as_bytes(),
     )?;
     write_atomic(&layout.results.join("claims.csv"), &claims_csv(&claims)?)?;
-    let readme = readme(&r, &layout, a.quick, &claims, &written, &bench);
+    let readme = readme(&r, &layout, a, &claims, &written, &bench);
     write_atomic(&layout.figures.join("README.md"), readme.as_bytes())?;
     print!("{}", plot::summary(&written));
     println!(
@@ -167,10 +175,10 @@ pub struct Claim {
 }
 
 /// Median and p99 of a run's cold query times under a magnitude.
-fn times(r: &Results, run: &RunInfo, magnitude: &str) -> Option<(f64, f64, usize)> {
+fn times(r: &Results, run: &RunRecord, magnitude: Magnitude) -> Option<(f64, f64, usize)> {
     let mut t: Vec<f64> = r
         .cold_rows(&run.label, Some(magnitude))
-        .filter(|row| row.status != "prepare-failed")
+        .filter(|row| row.status != RowStatus::PrepareFailed)
         .map(|row| row.time_us)
         .collect();
     if t.is_empty() {
@@ -185,22 +193,21 @@ fn times(r: &Results, run: &RunInfo, magnitude: &str) -> Option<(f64, f64, usize
 /// Median of a row field over a run's successful cold rows under a magnitude.
 fn median_of(
     r: &Results,
-    run: &RunInfo,
-    magnitude: &str,
+    run: &RunRecord,
+    magnitude: Magnitude,
     f: impl Fn(&store::Row) -> Option<f64>,
 ) -> Option<f64> {
     let v: Vec<f64> = r
         .cold_rows(&run.label, Some(magnitude))
-        .filter(|row| success(&row.status))
+        .filter(|row| row.status.is_success())
         .filter_map(f)
         .collect();
     point(0.0, v).map(|p| p.y)
 }
 
 /// The default ε of the hierarchy's build under a magnitude.
-fn default_epsilon(magnitude: &str) -> Option<f64> {
-    let m: grasp_solvers::Magnitude = magnitude.parse().ok()?;
-    Some(grasp_solvers::HierarchySettings::default().epsilon_for(m))
+fn default_epsilon(magnitude: Magnitude) -> Option<f64> {
+    Some(grasp_solvers::HierarchySettings::default().epsilon_for(magnitude))
 }
 
 fn close(a: Option<f64>, b: f64) -> bool {
@@ -209,41 +216,41 @@ fn close(a: Option<f64>, b: f64) -> bool {
 
 /// The runs each claim compares, for one magnitude.
 struct Compared<'a> {
-    magnitude: String,
+    magnitude: Magnitude,
     /// The hierarchy's own answer at its default ε.
-    own: Option<&'a RunInfo>,
+    own: Option<&'a RunRecord>,
     /// The hierarchy at its defaults (refined to its default tolerance).
-    refined: Option<&'a RunInfo>,
+    refined: Option<&'a RunRecord>,
     /// Cold ray shooting at 1e-2 and at its default tolerance.
-    rs_loose: Option<&'a RunInfo>,
-    rs_default: Option<&'a RunInfo>,
-    socp: Option<&'a RunInfo>,
+    rs_loose: Option<&'a RunRecord>,
+    rs_default: Option<&'a RunRecord>,
+    socp: Option<&'a RunRecord>,
 }
 
-fn compared<'a>(r: &'a Results, magnitude: &str) -> Compared<'a> {
+fn compared<'a>(r: &'a Results, magnitude: Magnitude) -> Compared<'a> {
     let eps = default_epsilon(magnitude);
-    let default_of = |solver: &str| {
+    let default_of = |solver: SolverKind| {
         r.runs
             .iter()
             .find(|run| run.solver == solver && run.is_default())
     };
     Compared {
-        magnitude: magnitude.to_string(),
-        own: r.runs_of("hierarchy").find(|run| {
+        magnitude,
+        own: r.runs_of(SolverKind::Hierarchy).find(|run| {
             run.number("tolerance").is_some_and(|t| t >= 1.0)
                 && eps.is_some_and(|e| close(run.number("epsilon"), e))
         }),
-        refined: default_of("hierarchy"),
-        rs_loose: r.runs_of("ray-shooting").find(|run| {
+        refined: default_of(SolverKind::Hierarchy),
+        rs_loose: r.runs_of(SolverKind::RayShooting).find(|run| {
             close(run.number("tolerance"), 1e-2) && run.overrides.keys().all(|k| k == "tolerance")
         }),
-        rs_default: default_of("ray-shooting"),
-        socp: default_of("socp"),
+        rs_default: default_of(SolverKind::RayShooting),
+        socp: default_of(SolverKind::Socp),
     }
 }
 
 /// `a / b` of two runs' median times, with the text `12.3×`.
-fn ratio(r: &Results, m: &str, a: Option<&RunInfo>, b: Option<&RunInfo>) -> Option<f64> {
+fn ratio(r: &Results, m: Magnitude, a: Option<&RunRecord>, b: Option<&RunRecord>) -> Option<f64> {
     Some(times(r, a?, m)?.0 / times(r, b?, m)?.0)
 }
 
@@ -271,7 +278,7 @@ fn sci(v: f64) -> String {
 
 /// The four claims, evaluated on the folder.
 pub fn evaluate(r: &Results) -> Vec<Claim> {
-    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, m)).collect();
+    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, *m)).collect();
 
     // 1. Online computation under 1 ms.
     let mut parts = Vec::new();
@@ -284,7 +291,7 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
             ("refined to its tolerance", c.refined),
         ] {
             if let Some(run) = run
-                && let Some((med, p99, _)) = times(r, run, &c.magnitude)
+                && let Some((med, p99, _)) = times(r, run, c.magnitude)
             {
                 measured_any = true;
                 worst_p99 = worst_p99.max(p99);
@@ -352,13 +359,13 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     let mut short_of_target = Vec::new();
     for m in &r.magnitudes {
         let mut own: Vec<(f64, f64, f64)> = r
-            .runs_of("hierarchy")
+            .runs_of(SolverKind::Hierarchy)
             .filter(|run| run.number("tolerance").is_some_and(|t| t >= 1.0))
             .filter_map(|run| {
                 let eps = run.number("epsilon")?;
-                let err = median_of(r, run, m, |row| row.rel_error)?;
+                let err = median_of(r, run, *m, |row| row.rel_error)?;
                 let gap = r
-                    .cold_rows(&run.label, Some(m))
+                    .cold_rows(&run.label, Some(*m))
                     .filter_map(|row| row.located_gap)
                     .fold(0.0, f64::max);
                 Some((eps, err, gap))
@@ -391,19 +398,21 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     let rs_tol = r
         .runs
         .iter()
-        .find(|run| run.solver == "ray-shooting" && run.is_default())
+        .find(|run| run.solver == SolverKind::RayShooting && run.is_default())
         .and_then(|run| run.number("tolerance"));
     let cold: Vec<&store::TraceRecord> = r
         .traces
         .iter()
-        .filter(|t| t.solver == "ray-shooting" && t.source == "native" && t.mode == "cold")
+        .filter(|t| {
+            t.solver == SolverKind::RayShooting && t.source == "native" && t.mode == Mode::Cold
+        })
         .collect();
     let mut reached_all = true;
     if let Some(tol) = rs_tol {
         let mut by_solve: std::collections::BTreeMap<_, (usize, f64)> = Default::default();
         for t in &cold {
             let e = by_solve
-                .entry((t.task, t.run.clone(), t.query_kind.clone(), t.query))
+                .entry((t.task, t.run.clone(), t.query_kind, t.query))
                 .or_insert((0, f64::INFINITY));
             e.0 = e.0.max(t.iterations);
             e.1 = t.gap.unwrap_or(f64::INFINITY);
@@ -466,7 +475,7 @@ fn ratio_claim<'a>(
     cmp: &[Compared<'a>],
     key: &'static str,
     claim: &'static str,
-    against: impl Fn(&Compared<'a>) -> [(Option<&'a RunInfo>, &'static str); 2],
+    against: impl Fn(&Compared<'a>) -> [(Option<&'a RunRecord>, &'static str); 2],
     target: f64,
 ) -> Claim {
     let mut parts = Vec::new();
@@ -474,7 +483,7 @@ fn ratio_claim<'a>(
     for c in cmp {
         let mut bits = Vec::new();
         for ((base, what), hier) in against(c).into_iter().zip([c.own, c.refined]) {
-            if let Some(v) = ratio(r, &c.magnitude, base, hier) {
+            if let Some(v) = ratio(r, c.magnitude, base, hier) {
                 all.push(v);
                 bits.push(format!("{what} {}", x(v)));
             }
@@ -565,38 +574,31 @@ pub fn hierarchy_bench(dir: &Path) -> Vec<BenchLine> {
     files.sort();
     let mut out = Vec::new();
     for f in files {
-        let Ok(v) = store::read_json(&f) else {
+        // Other JSON files in the folder are not bench summaries: left out.
+        let Ok(summary) = BenchSummary::load(&f) else {
             continue;
         };
-        let Some(solvers) = v["solvers"].as_array() else {
-            continue;
-        };
-        let field = |s: &serde_json::Value, k: &str| s[k].as_f64();
+        let solvers = &summary.solvers;
+        let present = |x: f64| (!x.is_nan()).then_some(x);
         let medians = solvers
             .iter()
-            .filter_map(|s| Some((s["solver"].as_str()?.to_string(), field(s, "median_us")?)))
+            .filter_map(|s| Some((s.solver.clone(), present(s.median_us)?)))
             .collect();
         let iterations = solvers
             .iter()
-            .filter_map(|s| {
-                Some((
-                    s["solver"].as_str()?.to_string(),
-                    field(s, "median_iterations")?,
-                ))
-            })
+            .filter_map(|s| Some((s.solver.clone(), present(s.median_iterations)?)))
             .collect();
         let hierarchy_visited = solvers
             .iter()
-            .find(|s| s["solver"] == "hierarchy")
-            .and_then(|s| field(s, "median_facets_visited"))
-            .unwrap_or(f64::NAN);
+            .find(|s| s.solver == SolverKind::Hierarchy.name())
+            .map_or(f64::NAN, |s| s.median_facets_visited);
         out.push(BenchLine {
             file: f
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default(),
-            magnitude: v["magnitude"].as_str().unwrap_or("").to_string(),
-            tolerance: v["tolerance"].as_f64().unwrap_or(f64::NAN),
+            magnitude: summary.magnitude.name().to_string(),
+            tolerance: summary.tolerance.unwrap_or(f64::NAN),
             medians,
             hierarchy_visited,
             iterations,
@@ -638,12 +640,12 @@ fn bench_table(bench: &[BenchLine]) -> String {
 /// Medians the "why" paragraphs quote: ray shooting's iterations, the hierarchy's facets visited
 /// and refinement iterations, oracle calls.
 fn mechanism(r: &Results, c: &Compared) -> Option<String> {
-    let m = &c.magnitude;
+    let m = c.magnitude;
     let rs = c.rs_default?;
     let rs_loose = c.rs_loose;
     let own = c.own?;
     let refined = c.refined?;
-    let f = |run: &RunInfo, g: fn(&store::Row) -> Option<f64>| median_of(r, run, m, g);
+    let f = |run: &RunRecord, g: fn(&store::Row) -> Option<f64>| median_of(r, run, m, g);
     let rs_it = f(rs, |row| Some(row.iterations as f64))?;
     let rs_loose_it = rs_loose.and_then(|run| f(run, |row| Some(row.iterations as f64)));
     let visited = f(own, |row| Some(row.facets_visited as f64))?;
@@ -665,19 +667,22 @@ fn mechanism(r: &Results, c: &Compared) -> Option<String> {
 fn readme(
     r: &Results,
     layout: &Layout,
-    quick: bool,
+    args: &ReproduceArgs,
     claims: &[Claim],
     written: &[Written],
     bench: &[BenchLine],
 ) -> String {
+    let quick = args.quick;
     let provenance = Provenance::load(&layout.results.join(store::PROVENANCE)).ok();
     let session = provenance.as_ref().and_then(|p| p.sessions.first());
     let mut s = String::new();
-    let command = if quick {
-        "graspbench reproduce --quick"
-    } else {
-        "graspbench reproduce"
-    };
+    let mut command = String::from("graspbench reproduce");
+    if quick {
+        command += " --quick";
+    }
+    if let Some(dir) = &args.bench {
+        let _ = write!(command, " --bench {}", dir.display());
+    }
     let _ = writeln!(s, "# paper-figures\n");
     let _ = writeln!(
         s,
@@ -726,7 +731,7 @@ fn readme(
         let _ = writeln!(s, "Not drawn from this run: {}.\n", skipped.join("; "));
     }
     let claim = |k: &str| claims.iter().find(|c| c.key == k);
-    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, m)).collect();
+    let cmp: Vec<Compared> = r.magnitudes.iter().map(|m| compared(r, *m)).collect();
     let mechanisms: Vec<String> = cmp.iter().filter_map(|c| mechanism(r, c)).collect();
 
     let _ = writeln!(s, "## Figure by figure\n");
@@ -786,7 +791,7 @@ fn readme(
             }
         }
         if *name == "hierarchy-query-time" {
-            s += &disagreement(claims, &mechanisms, bench);
+            s += &disagreement(claims, &mechanisms, bench, args.bench.as_deref());
         }
         if *name == "hierarchy-build-cost" {
             s += &build_summary(r);
@@ -796,7 +801,12 @@ fn readme(
 }
 
 /// The "where we disagree and why" paragraphs of the speed claims.
-fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) -> String {
+fn disagreement(
+    claims: &[Claim],
+    mechanisms: &[String],
+    bench: &[BenchLine],
+    bench_dir: Option<&Path>,
+) -> String {
     let mut s = String::new();
     let rs = claims.iter().find(|c| c.key == "vs-ray-shooting");
     let socp = claims.iter().find(|c| c.key == "vs-optimization");
@@ -825,10 +835,11 @@ fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) ->
             "- *Against general-purpose optimization.* The SOCP here is clarabel, an interior-point solver, re-solved cold per wrench on a problem built once per grasp: a strong general-purpose baseline. The ratio is what the table says, measured on the same queries in the same sweep.\n"
         );
     }
-    if !bench.is_empty() {
+    if let Some(bench_dir) = bench_dir.filter(|_| !bench.is_empty()) {
         let _ = writeln!(
             s,
-            "The dedicated hierarchy benchmark (`{HIERARCHY_RESULTS}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process, interleaved) says the same with more queries; its medians and ratios, read from its JSON summaries:\n"
+            "The dedicated hierarchy benchmark (`{}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process, interleaved) says the same with more queries; its medians and ratios, read from its JSON summaries:\n",
+            bench_dir.display()
         );
         s += &bench_table(bench);
         s.push('\n');
@@ -838,7 +849,7 @@ fn disagreement(claims: &[Claim], mechanisms: &[String], bench: &[BenchLine]) ->
 
 /// Median final build size per magnitude and ε, from the build traces.
 fn build_summary(r: &Results) -> String {
-    let traces = r.build_traces("hierarchy");
+    let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return String::new();
     }
@@ -846,7 +857,7 @@ fn build_summary(r: &Results) -> String {
         "**Measured.** Final builds (medians over grasps, from the build traces):\n\n| magnitude | ε | insertions | facets | memory MiB | build ms (traced twin) | build ms (timed) |\n|---|---:|---:|---:|---:|---:|---:|\n",
     );
     for m in &r.magnitudes {
-        for run in r.runs_of("hierarchy") {
+        for run in r.runs_of(SolverKind::Hierarchy) {
             let mine: Vec<_> = traces
                 .iter()
                 .filter(|t| &t.magnitude == m && t.run == run.label)
@@ -865,13 +876,15 @@ fn build_summary(r: &Results) -> String {
                 0.0,
                 r.prepares
                     .iter()
-                    .filter(|p| p.run == run.label && &p.magnitude == m && p.status == "ok")
+                    .filter(|p| {
+                        p.run == run.label && &p.magnitude == m && p.status == PrepareStatus::Ok
+                    })
                     .map(|p| p.prepare_us / 1e3),
             )
             .map_or("-".into(), |p| format!("{:.1}", p.y));
             let eps = run
                 .number("epsilon")
-                .or_else(|| default_epsilon(m))
+                .or_else(|| default_epsilon(*m))
                 .map_or("-".into(), short);
             let _ = writeln!(
                 s,

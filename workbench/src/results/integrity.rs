@@ -186,6 +186,7 @@ pub fn check_folder(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::results::plan::PlanRecord;
     use crate::store::{Row, Store, TaskOutput};
     use std::path::PathBuf;
 
@@ -214,9 +215,13 @@ mod tests {
     }
 
     /// Shard 1 of 2 of a 6-task plan: tasks 0, 2 and 4, the first two written.
-    fn folder(name: &str) -> (PathBuf, serde_json::Value) {
+    fn folder(name: &str) -> (PathBuf, PlanRecord) {
         let d = dir(name);
-        let plan = serde_json::json!({"name": "t", "tasks": 6});
+        let plan = PlanRecord {
+            name: "t".into(),
+            tasks: 6,
+            ..PlanRecord::default()
+        };
         let store = Store::create(&d, &plan, "", [1, 2], 3).unwrap();
         store.append(&output(2, 2), || {}).unwrap();
         store.append(&output(0, 3), || {}).unwrap();
