@@ -29,8 +29,9 @@ use clarabel::solver::{
 use std::time::Instant;
 
 use crate::model::{Magnitude, Wrench};
+use crate::normalize::Normalized;
 use crate::oracle::{DualBound, WrenchSet};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::PreparedGrasp;
 use crate::verify::cone_violation;
 
@@ -300,15 +301,18 @@ pub(crate) fn solve_scaled<S: UnitSolve>(
     wrench: &Wrench,
     out: &mut Solution,
 ) -> Result<(), SolverError> {
-    check_wrench(wrench)?;
+    // Brought to unit scale first (exactly, by a power of two), so that the norm below can
+    // neither underflow nor overflow.
+    let normalized = Normalized::new(solver.wrench_set(), wrench)?;
     let start = Instant::now();
-    let d = solver.wrench_set().scale_wrench(wrench);
+    let d = solver.wrench_set().scale_wrench(&normalized.wrench);
     let scale = d.norm();
     if scale == 0.0 {
         zero_wrench_answer(solver.wrench_set(), out);
     } else {
         solver.solve_unit(&(d / scale), scale, out)?;
     }
+    normalized.restore(out);
     out.set_time(start.elapsed());
     Ok(())
 }

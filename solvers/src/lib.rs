@@ -43,6 +43,7 @@ pub mod hull;
 pub mod io;
 pub mod lp;
 pub mod model;
+pub mod normalize;
 pub mod oracle;
 pub mod polytope;
 pub mod random;

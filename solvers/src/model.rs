@@ -18,6 +18,16 @@
 //!
 //! [`Magnitude`] names the four overall force magnitudes σ of the seed's eqs. (3)–(4).
 //!
+//! Accepted ranges. Every closed form downstream (the oracle's `1/sqrt(1+μ²)`, `μ²`, `μ_s/μ`, the
+//! curvature's squares) is evaluated in plain `f64`; instead of rescaling each of them, the model
+//! accepts only the inputs on which they cannot overflow, underflow or lose the cone to rounding,
+//! with a one-line error naming the range otherwise: μ = 0 or `μ ∈` [`MU_RANGE`]; μ_s = 0 or
+//! `μ_s/L ∈` [`MU_SPIN_RANGE`] (the torsional coefficient relative to the grasp's size `L`, the
+//! quantity the solvers see); every coordinate at most [`COORDINATE_LIMIT`] in magnitude and a
+//! size `L ≥` [`MIN_SIZE`] unless all contacts coincide. Physical coefficients are far inside
+//! (μ ≈ 0.1 … 2, μ_s/L ≈ 1e-3 … 1e-1); `tests/extremes.rs` checks the oracle against brute force
+//! and every method against ray shooting's certified interval at both ends of every range.
+//!
 //! [`WrenchFrame`] is the internal change of wrench coordinates every solver works in: torques are
 //! taken about the contact centroid `c` and divided by a characteristic length `L` (the largest
 //! contact distance from `c`), so that a wrench `[f; τ]` becomes `[f; (τ − c×f)/L]`. σ* does not
@@ -37,6 +47,21 @@ pub type Wrench = Vector6<f64>;
 
 /// The 6×4 map from one contact's force components to the object wrench.
 pub type ContactMap = SMatrix<f64, 6, 4>;
+
+/// Accepted tangential friction coefficients: μ = 0 (frictionless) or μ in this range.
+pub const MU_RANGE: std::ops::RangeInclusive<f64> = 1e-3..=1e3;
+
+/// Accepted torsional friction coefficients relative to the grasp's size: μ_s = 0 (hard finger)
+/// or `μ_s / L` in this range (`L` of [`WrenchFrame`]).
+pub const MU_SPIN_RANGE: std::ops::RangeInclusive<f64> = 1e-4..=1e3;
+
+/// Largest accepted magnitude of a position coordinate (grasp units): torques `p × f` of unit
+/// forces stay far from overflow.
+pub const COORDINATE_LIMIT: f64 = 1e150;
+
+/// Smallest accepted grasp size `L` (grasp units) when the contacts do not all coincide: scaled
+/// positions `(p − c)/L` and torques `τ/L` stay far from overflow.
+pub const MIN_SIZE: f64 = 1e-150;
 
 /// Errors in a grasp's definition. Each names the offending contact (0-based, as in the file's
 /// `contacts` array) and field, so the message can point the user at the line to fix.
@@ -74,6 +99,26 @@ pub enum GraspError {
         field: &'static str,
         /// The value given.
         value: f64,
+    },
+    /// A friction coefficient or coordinate outside the accepted range (module docs).
+    #[error("contacts[{contact}].{field} = {value:e} is outside the accepted range: {range}")]
+    OutOfRange {
+        /// Index of the contact.
+        contact: usize,
+        /// `mu`, `mu_spin` or `position`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range, in words.
+        range: &'static str,
+    },
+    /// The contacts are closer together than [`MIN_SIZE`] without coinciding.
+    #[error(
+        "the grasp's size (largest contact distance from the centroid) is {size:e}, below the accepted {MIN_SIZE:e}: express the grasp in a smaller length unit"
+    )]
+    TooSmall {
+        /// The size `L` computed.
+        size: f64,
     },
     /// Spin friction without tangential friction is not a physical contact model.
     #[error(
@@ -221,6 +266,22 @@ impl Contact {
             return Err(GraspError::SpinWithoutFriction {
                 contact: index,
                 mu_spin,
+            });
+        }
+        if mu != 0.0 && !MU_RANGE.contains(&mu) {
+            return Err(GraspError::OutOfRange {
+                contact: index,
+                field: "mu",
+                value: mu,
+                range: "0, or 1e-3 ≤ mu ≤ 1e3",
+            });
+        }
+        if let Some(&value) = position.iter().find(|x| x.abs() > COORDINATE_LIMIT) {
+            return Err(GraspError::OutOfRange {
+                contact: index,
+                field: "position",
+                value,
+                range: "|coordinate| ≤ 1e150",
             });
         }
         let n = Vector3::from(normal);
@@ -371,6 +432,19 @@ impl Grasp {
             return Err(GraspError::NoContacts);
         }
         let frame = WrenchFrame::for_contacts(&contacts);
+        if frame.length < MIN_SIZE {
+            return Err(GraspError::TooSmall { size: frame.length });
+        }
+        for (i, c) in contacts.iter().enumerate() {
+            if c.mu_spin != 0.0 && !MU_SPIN_RANGE.contains(&(c.mu_spin / frame.length)) {
+                return Err(GraspError::OutOfRange {
+                    contact: i,
+                    field: "mu_spin",
+                    value: c.mu_spin,
+                    range: "0, or 1e-4 ≤ mu_spin / size ≤ 1e3 (size: the largest contact distance from the centroid, 1 for a single point; a smaller mu_spin is a hard finger to rounding: give 0)",
+                });
+            }
+        }
         Ok(Grasp {
             name: None,
             contacts,

@@ -208,6 +208,17 @@ impl GraspSampler {
         if !ordered(self.mu) || self.mu[0] < 0.0 {
             return Err(format!("mu: range {:?} must be 0 ≤ lo ≤ hi", self.mu));
         }
+        let accepted = crate::model::MU_RANGE;
+        if self.mu != [0.0, 0.0]
+            && !(accepted.contains(&self.mu[0]) && accepted.contains(&self.mu[1]))
+        {
+            return Err(format!(
+                "mu: range {:?} must be [0, 0] or within {:?} … {:?} (frictionless contacts come from frictionless_fraction)",
+                self.mu,
+                accepted.start(),
+                accepted.end()
+            ));
+        }
         if !ordered(self.mu_spin) || self.mu_spin[0] < 0.0 {
             return Err(format!(
                 "mu_spin: range {:?} must be 0 ≤ lo ≤ hi",
@@ -243,11 +254,13 @@ impl GraspSampler {
     /// One grasp, force closure or not; an error when the settings are out of range.
     pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Grasp, String> {
         self.validate()?;
-        Ok(self.draw_valid(rng))
+        self.draw_valid(rng)
     }
 
     /// [`GraspSampler::draw`] for validated settings.
-    fn draw_valid<R: Rng + ?Sized>(&self, rng: &mut R) -> Grasp {
+    /// A draw outside the model's accepted ranges (`model::MU_SPIN_RANGE` is relative to the
+    /// drawn grasp's size) is an error naming the field, never a panic.
+    fn draw_valid<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<Grasp, String> {
         let contacts = (0..self.contacts)
             .map(|i| {
                 let (p, mut n) = self.shape.sample(rng);
@@ -271,17 +284,17 @@ impl GraspSampler {
                     (mu, if hard || mu == 0.0 { 0.0 } else { mu_spin })
                 };
                 Contact::new(i, p.into(), n.into(), mu, mu_spin)
-                    .expect("sampled contacts are valid")
             })
-            .collect();
-        Grasp::new(contacts).expect("at least one contact")
+            .collect::<Result<Vec<_>, _>>()
+            .and_then(Grasp::new);
+        contacts.map_err(|e| format!("a drawn grasp is invalid: {e}"))
     }
 
     /// Draws until a force-closure grasp with margin ≥ `min_margin` comes up.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<SampledGrasp, String> {
         self.validate()?;
         for rejected in 0..self.max_draws {
-            let grasp = self.draw_valid(rng);
+            let grasp = self.draw_valid(rng)?;
             let test = force_closure(&grasp).map_err(|e| e.to_string())?;
             if test.force_closure && test.margin >= self.min_margin {
                 return Ok(SampledGrasp {
@@ -467,8 +480,10 @@ mod tests {
 
     #[test]
     fn directions_are_unit_in_scaled_space() {
+        // μ_s scaled with the radius, as the model's accepted range is relative to the size.
         let g = GraspSampler {
             shape: Shape::Sphere { radius: 250.0 },
+            mu_spin: [2.5, 12.5],
             ..Default::default()
         }
         .sample_many(3, 1)

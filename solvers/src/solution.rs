@@ -64,8 +64,19 @@ impl fmt::Display for Status {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolverError {
     /// The wrench has a NaN or infinite component.
-    #[error("the wrench must be 6 finite numbers, got {0:?}")]
+    #[error("the wrench must be 6 finite numbers, got {}", crate::solution::typed(.0))]
     InvalidWrench([f64; 6]),
+    /// A finite wrench whose scale is outside `normalize::WRENCH_RANGE` for this grasp.
+    #[error(
+        "the wrench {} is out of range: its largest component in the grasp's scaled coordinates is about 1e{magnitude:.0}, and that times the grasp's size must be within 1e-280 … 1e280 too",
+        crate::solution::typed(wrench)
+    )]
+    WrenchOutOfRange {
+        /// The wrench as given.
+        wrench: [f64; 6],
+        /// log10 of its largest scaled component.
+        magnitude: f64,
+    },
     /// A setting is out of its range.
     #[error("invalid setting: {0}")]
     InvalidSettings(String),
@@ -158,6 +169,29 @@ impl Solution {
         self.contacts.iter().map(ContactForce::components).collect()
     }
 
+    /// The one check every method's answer passes on its way out (`normalize::Normalized::
+    /// restore`): a bound that is not finite certifies nothing and is dropped; σ or forces that
+    /// are not finite are no answer, and a `solved` (or reduced-accuracy) status without a
+    /// finite answer becomes `numerical-failure`. So `solved` with NaN or ∞ cannot be reported.
+    pub(crate) fn seal(&mut self) {
+        for bound in [&mut self.lower_bound, &mut self.upper_bound] {
+            if bound.is_some_and(|x| !x.is_finite()) {
+                *bound = None;
+            }
+        }
+        let finite_forces = self
+            .contacts
+            .iter()
+            .all(|c| c.components().iter().chain(&c.force).all(|x| x.is_finite()));
+        if !finite_forces || self.sigma.is_some_and(|x| !x.is_finite()) {
+            self.sigma = None;
+            self.contacts.clear();
+        }
+        if self.status.is_solved() && (self.sigma.is_none() || self.contacts.is_empty()) {
+            self.status = Status::NumericalFailure;
+        }
+    }
+
     pub(crate) fn set_time(&mut self, elapsed: Duration) {
         self.time_us = elapsed.as_secs_f64() * 1e6;
     }
@@ -182,6 +216,13 @@ pub struct TraceRow {
     pub gap: Option<f64>,
     /// Time since the start of the solve, µs.
     pub time_us: f64,
+}
+
+/// A wrench as the user typed it, for an error message: each number in the shortest form that
+/// reads back to it.
+pub(crate) fn typed(w: &[f64; 6]) -> String {
+    let parts: Vec<String> = w.iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", parts.join(", "))
 }
 
 /// Checks a wrench given by the caller.

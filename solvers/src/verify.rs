@@ -15,6 +15,7 @@
 use serde::Serialize;
 
 use crate::model::{ContactForce, Wrench};
+use crate::normalize::times_pow2;
 use crate::oracle::WrenchSet;
 
 /// What [`verify`] recomputed.
@@ -46,11 +47,44 @@ pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Veri
             sigma: f64::NAN,
         };
     }
-    let scaled = set.to_scaled_forces(forces);
-    let d = set.scale_wrench(wrench);
+    // Everything divided by a common power of two (exact), in grasp units before the frame
+    // change and again after it, so that neither `c × f` nor the squares in the norms below
+    // underflow (wrenches below 1e-154) or overflow (above 1e154).
+    let exponent = |values: &mut dyn Iterator<Item = f64>| {
+        let largest = values.fold(0.0f64, |m, x| m.max(x.abs()));
+        if largest > 0.0 && largest.is_finite() {
+            largest.log2().floor() as i32
+        } else {
+            0
+        }
+    };
+    let k1 = exponent(
+        &mut forces
+            .iter()
+            .flat_map(|f| f.components())
+            .chain(wrench.iter().copied()),
+    );
+    let unit_forces: Vec<ContactForce> = forces
+        .iter()
+        .map(|f| ContactForce {
+            normal_force: times_pow2(f.normal_force, -k1),
+            tangential: f.tangential.map(|x| times_pow2(x, -k1)),
+            spin: times_pow2(f.spin, -k1),
+            force: f.force.map(|x| times_pow2(x, -k1)),
+        })
+        .collect();
+    let mut scaled = set.to_scaled_forces(&unit_forces);
+    let mut d = set.scale_wrench(&wrench.map(|x| times_pow2(x, -k1)));
+    let k2 = exponent(&mut scaled.iter().flatten().chain(d.iter()).copied());
+    scaled
+        .iter_mut()
+        .flatten()
+        .for_each(|x| *x = times_pow2(*x, -k2));
+    d.iter_mut().for_each(|x| *x = times_pow2(*x, -k2));
+    let k = k1 + k2;
     let r = (set.resultant(&scaled) - d).norm();
     let dn = d.norm();
-    let residual = if dn > 0.0 { r / dn } else { r };
+    let residual = if dn > 0.0 { r / dn } else { times_pow2(r, k) };
     let sigma = set.sigma(&scaled);
     let worst = set
         .contacts()
@@ -58,11 +92,15 @@ pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Veri
         .zip(&scaled)
         .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
         .fold(0.0, f64::max);
-    let cone_violation = if sigma > 0.0 { worst / sigma } else { worst };
+    let cone_violation = if sigma > 0.0 {
+        worst / sigma
+    } else {
+        times_pow2(worst, k)
+    };
     Verification {
         residual,
         cone_violation,
-        sigma,
+        sigma: times_pow2(sigma, k),
     }
 }
 

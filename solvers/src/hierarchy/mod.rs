@@ -42,13 +42,14 @@ pub use store::StoreError;
 
 use crate::hull::{Hull, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
+use crate::normalize::Normalized;
 use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::random::unit_wrench;
 use crate::ray_shooting::engine::{self, Start, Workspace};
 use crate::ray_shooting::newton;
 use crate::ray_shooting::{RayShootingSettings, write_report};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 /// How a query finds the facet its ray crosses.
@@ -810,7 +811,19 @@ impl HierarchyPrepared {
         guess: Option<(u32, u32)>,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
+        // At unit scale (exactly, by a power of two), and the answer brought back.
+        let normalized = Normalized::new(self.hierarchy.wrench_set(), wrench)?;
+        self.answer_normalized(&normalized.wrench, guess, out)?;
+        normalized.restore(out);
+        Ok(())
+    }
+
+    fn answer_normalized(
+        &mut self,
+        wrench: &Wrench,
+        guess: Option<(u32, u32)>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
         let start = Instant::now();
         let h: &Hierarchy = &self.hierarchy;
         let set = h.wrench_set();

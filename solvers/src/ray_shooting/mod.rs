@@ -60,8 +60,9 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{Grasp, Magnitude, Wrench};
+use crate::normalize::Normalized;
 use crate::oracle::WrenchSet;
-use crate::solution::{Solution, SolverError, Status, TraceRow, check_wrench};
+use crate::solution::{Solution, SolverError, Status, TraceRow};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 mod basis;
@@ -251,9 +252,9 @@ impl RayShootingPrepared {
         start: Start,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
+        let normalized = Normalized::new(&self.set, wrench)?;
         let clock = Instant::now();
-        let d = self.set.scale_wrench(wrench);
+        let d = self.set.scale_wrench(&normalized.wrench);
         let report = if self.settings.trace {
             let mut recorder = TraceRecorder::new(&mut self.trace);
             engine::shoot(
@@ -276,6 +277,11 @@ impl RayShootingPrepared {
             )?
         };
         self.write(&report, out);
+        normalized.restore(out);
+        for row in &mut self.trace {
+            row.lower_bound = normalized.restore_value(row.lower_bound);
+            row.upper_bound = row.upper_bound.map(|x| normalized.restore_value(x));
+        }
         out.set_time(clock.elapsed());
         Ok(())
     }
