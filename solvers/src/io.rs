@@ -25,7 +25,7 @@ use crate::model::{Contact, Grasp, GraspError};
 #[derive(Debug, thiserror::Error)]
 pub enum GraspFileError {
     /// The file could not be read.
-    #[error("cannot read grasp file {}: {source}", path.display())]
+    #[error("cannot read grasp file {}: {source}", one_line(&path.display().to_string()))]
     Read {
         /// The file.
         path: PathBuf,
@@ -34,7 +34,7 @@ pub enum GraspFileError {
         source: std::io::Error,
     },
     /// The text is not a grasp document (syntax, a missing or unknown field, a wrong type).
-    #[error("{}malformed grasp JSON: {source}", prefix(path))]
+    #[error("{}malformed grasp JSON: {}", prefix(path), one_line(&source.to_string()))]
     Json {
         /// The file, when the text came from one.
         path: Option<PathBuf>,
@@ -53,9 +53,24 @@ pub enum GraspFileError {
     },
 }
 
+/// `text` on one line: control characters (a newline inside a quoted JSON key, say) escaped as
+/// Rust writes them (`\n`), everything else kept. Every error that quotes its input goes
+/// through this, so that a message is always one line.
+pub fn one_line(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
 fn prefix(path: &Option<PathBuf>) -> String {
     path.as_ref()
-        .map(|p| format!("{}: ", p.display()))
+        .map(|p| format!("{}: ", one_line(&p.display().to_string())))
         .unwrap_or_default()
 }
 

@@ -162,42 +162,88 @@ impl HierarchySettings {
     }
 
     /// Checks the ranges.
+    ///
+    /// Every field has a stated range, upper ends included: a saved hierarchy's settings pass
+    /// through here too ([`Hierarchy::from_bytes`]), and a file can hold any number (issue 16:
+    /// `seeds = 2⁶⁴−1` was a capacity overflow, `1e9` a hang). The limits are far above any
+    /// useful value: [`HierarchySettings::MAX_SEEDS`], [`HierarchySettings::MAX_PROBES`],
+    /// [`HierarchySettings::MAX_ITERATIONS`], facets within the `u32` facet ids, a build of at most
+    /// [`HierarchySettings::MAX_BUILD_SECONDS`], ε and the tolerance (relative gaps) at most
+    /// [`HierarchySettings::MAX_GAP`].
     pub fn validate(&self) -> Result<(), SolverError> {
         let bad = |m: String| Err(SolverError::InvalidSettings(m));
         if let Some(e) = self.epsilon
-            && !(e > 0.0 && e.is_finite())
+            && !(e > 0.0 && e <= Self::MAX_GAP)
         {
-            return bad(format!("hierarchy epsilon must be positive, got {e}"));
-        }
-        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
             return bad(format!(
-                "hierarchy tolerance must be positive, got {}",
+                "hierarchy epsilon must be in (0, {:e}], got {e}",
+                Self::MAX_GAP
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance <= Self::MAX_GAP) {
+            return bad(format!(
+                "hierarchy tolerance must be in (0, {:e}], got {}",
+                Self::MAX_GAP,
                 self.tolerance
             ));
         }
-        if self.max_facets < 64 {
+        if !(64..=Self::MAX_FACETS).contains(&self.max_facets) {
             return bad(format!(
-                "hierarchy max_facets must be at least 64 (the initial polytope), got {}",
+                "hierarchy max_facets must be at least 64 (the initial polytope) and at most {}, got {}",
+                Self::MAX_FACETS,
                 self.max_facets
             ));
         }
-        if !(self.max_build_seconds > 0.0) {
+        if !(self.max_build_seconds > 0.0 && self.max_build_seconds <= Self::MAX_BUILD_SECONDS) {
             return bad(format!(
-                "hierarchy max_build_seconds must be positive, got {}",
+                "hierarchy max_build_seconds must be in (0, {}], got {}",
+                Self::MAX_BUILD_SECONDS,
                 self.max_build_seconds
             ));
         }
-        if self.max_iterations == 0 {
-            return bad("hierarchy max_iterations must be positive".into());
+        if !(1..=Self::MAX_ITERATIONS).contains(&self.max_iterations) {
+            return bad(format!(
+                "hierarchy max_iterations must be in 1 ..= {}, got {}",
+                Self::MAX_ITERATIONS,
+                self.max_iterations
+            ));
         }
-        if self.seeds == 0 {
-            return bad("hierarchy seeds must be positive".into());
+        if !(1..=Self::MAX_SEEDS).contains(&self.seeds) {
+            return bad(format!(
+                "hierarchy seeds must be in 1 ..= {}, got {}",
+                Self::MAX_SEEDS,
+                self.seeds
+            ));
         }
-        if self.trace && self.probes == 0 {
-            return bad("hierarchy probes must be positive when tracing".into());
+        if !(self.newton_below >= 0.0 && self.newton_below <= 1.0) {
+            return bad(format!(
+                "hierarchy newton_below must be in [0, 1], got {}",
+                self.newton_below
+            ));
+        }
+        if self.probes > Self::MAX_PROBES || (self.trace && self.probes == 0) {
+            return bad(format!(
+                "hierarchy probes must be at most {} (and positive when tracing), got {}",
+                Self::MAX_PROBES,
+                self.probes
+            ));
         }
         Ok(())
     }
+
+    /// Largest accepted ε and tolerance (relative gaps; a large tolerance means "answer from the
+    /// located facet, never refine").
+    pub const MAX_GAP: f64 = 1e6;
+    /// Largest accepted `seeds` (each seed is one scan of the leaves when a hierarchy is made).
+    pub const MAX_SEEDS: usize = 4096;
+    /// Largest accepted `probes` of a build trace.
+    pub const MAX_PROBES: usize = 1 << 20;
+    /// Largest accepted refinement pivot limit.
+    pub const MAX_ITERATIONS: usize = 10_000_000;
+    /// Largest accepted facet budget: facet ids are `u32`, one value reserved.
+    pub const MAX_FACETS: usize = u32::MAX as usize - 1;
+    /// Largest accepted time budget of a build, seconds (a week).
+    pub const MAX_BUILD_SECONDS: f64 = 7.0 * 86400.0;
 }
 
 /// Why the build stopped.

@@ -18,10 +18,16 @@
 //! consistent (indices in range, every leaf's vertex matrix invertible). The vertex inverses and
 //! seed facets are recomputed on loading rather than stored. Even a file that passes all this is
 //! not trusted further: every answer is certified at query time.
+//!
+//! The CRC is no defence against an edit: anyone can recompute it. So the loader is safe without
+//! it: the stored settings pass [`HierarchySettings::validate`] (the command line's ranges)
+//! before anything is allocated from them, every table's length is checked against the bytes
+//! the file actually holds before it is read, and every index is checked before it is followed.
 
 use std::path::Path;
 
 use super::{BuildReport, Hierarchy, HierarchySettings, StoredLeaf};
+use crate::io::one_line;
 use crate::model::{Grasp, Magnitude};
 use crate::oracle::{SupportOracle, WrenchSet};
 
@@ -308,10 +314,16 @@ impl Hierarchy {
             data: &body[HEADER..],
             at: 0,
         };
-        let settings: HierarchySettings =
-            serde_json::from_slice(r.bytes()?).map_err(|e| corrupt(format!("settings: {e}")))?;
-        let report: BuildReport =
-            serde_json::from_slice(r.bytes()?).map_err(|e| corrupt(format!("report: {e}")))?;
+        // The CRC guards against damage, not against an edit (anyone can recompute it): the
+        // settings are checked against the command line's ranges before anything is allocated
+        // from them, and the JSON's own words are escaped into one line.
+        let settings: HierarchySettings = serde_json::from_slice(r.bytes()?)
+            .map_err(|e| corrupt(format!("settings: {}", one_line(&e.to_string()))))?;
+        settings
+            .validate()
+            .map_err(|e| corrupt(format!("settings: {}", one_line(&e.to_string()))))?;
+        let report: BuildReport = serde_json::from_slice(r.bytes()?)
+            .map_err(|e| corrupt(format!("report: {}", one_line(&e.to_string()))))?;
         let m = r.u64()? as usize;
         if m != set.contact_count() {
             return Err(corrupt(format!(
