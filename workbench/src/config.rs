@@ -21,7 +21,7 @@ use grasp_solvers::{Magnitude, SolverChoice, SolverError, SolverKind};
 use serde::{Deserialize, Serialize};
 
 use crate::dataset::{Dataset, QueryKind};
-use crate::generate::{GeneratorSettings, generate};
+use crate::generate::{GeneratorSettings, MAX_COUNT, at_most, generate};
 use crate::trace::{TraceSource, has_facet_trace, has_native_trace};
 
 #[derive(Debug, Deserialize)]
@@ -97,6 +97,9 @@ struct RawRun {
     #[serde(default)]
     trajectory_warm_start: Option<bool>,
 }
+
+/// Largest accepted `traces.budget_steps`: a budget trace prepares the solver once per step.
+pub const MAX_BUDGET_STEPS: usize = 100_000;
 
 /// Which queries get a convergence trace.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -291,7 +294,7 @@ pub fn fingerprint(bytes: &[u8]) -> String {
 pub fn load(path: &Path) -> Result<Plan, String> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read sweep config {}: {e}", path.display()))?;
-    parse(&text).map_err(|e| format!("{}: {e}", path.display()))
+    parse(&text).map_err(|e| grasp_solvers::io::one_line(&format!("{}: {e}", path.display())))
 }
 
 /// The 1-based line of a byte offset.
@@ -420,6 +423,12 @@ fn check(raw: RawConfig, text: &str) -> Result<Plan, String> {
     if raw.traces.queries > 0 && raw.traces.budget_steps == 0 {
         return Err("traces.budget_steps: must be at least 1".into());
     }
+    at_most("traces.queries", raw.traces.queries, MAX_COUNT)?;
+    at_most(
+        "traces.budget_steps",
+        raw.traces.budget_steps,
+        MAX_BUDGET_STEPS,
+    )?;
     if let Some(list) = &raw.traces.runs {
         for (i, label) in list.iter().enumerate() {
             if !runs.iter().any(|r| &r.label == label) {

@@ -151,6 +151,8 @@ impl Family {
         if self.count == 0 {
             return Err("count: must be at least 1".into());
         }
+        at_most("count", self.count, MAX_COUNT)?;
+        at_most("max_draws", self.max_draws, MAX_COUNT)?;
         self.sampler(lo).validate()?;
         if self.hard_fraction + self.frictionless_fraction > 1.0 {
             return Err(format!(
@@ -174,6 +176,22 @@ impl Family {
             max_draws: self.max_draws,
         }
     }
+}
+
+/// Largest accepted count of anything a generator makes per grasp or per family (grasps per
+/// contact count, draws per grasp, directions, tasks, trajectories, wrenches per trajectory): a
+/// config or command line can name any number, and these are allocated and computed from it.
+pub const MAX_COUNT: usize = 1_000_000;
+
+/// Largest accepted number of trajectory wrenches per grasp (`trajectories × trajectory_length`).
+pub const MAX_QUERIES: usize = 10_000_000;
+
+/// `name: must be at most {limit}` when `n` exceeds it.
+pub fn at_most(name: &str, n: usize, limit: usize) -> Result<(), String> {
+    if n > limit {
+        return Err(format!("{name}: must be at most {limit}, got {n}"));
+    }
+    Ok(())
 }
 
 impl QuerySettings {
@@ -203,6 +221,20 @@ impl QuerySettings {
             return Err(format!(
                 "trajectory_step: must be in (0, 2], got {}",
                 self.trajectory_step
+            ));
+        }
+        for (name, n) in [
+            ("directions", self.directions),
+            ("tasks", self.tasks),
+            ("trajectories", self.trajectories),
+            ("trajectory_length", self.trajectory_length),
+        ] {
+            at_most(name, n, MAX_COUNT)?;
+        }
+        if self.trajectories.saturating_mul(self.trajectory_length) > MAX_QUERIES {
+            return Err(format!(
+                "trajectories: trajectories × trajectory_length must be at most {MAX_QUERIES}, got {} × {}",
+                self.trajectories, self.trajectory_length
             ));
         }
         if self.directions + self.tasks + self.trajectories == 0 {

@@ -39,7 +39,35 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// A panic is a defect, but the user still gets one line, whatever `RUST_BACKTRACE` says: the
+/// message (escaped onto one line) and where it happened, then the default exit code 101 of a
+/// panicking main thread (a panic on a worker thread reaches main through rayon and ends the
+/// same way).
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let payload = info.payload();
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let location = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        eprintln!(
+            "graspbench: internal error (a bug, please report it): {}{location}",
+            grasp_solvers::io::one_line(&message)
+        );
+    }));
+}
+
 fn main() -> ExitCode {
+    install_panic_hook();
+    // The panic handler's own test (`tests/hostile.rs`) needs a panic on demand.
+    if let Ok(message) = std::env::var("GRASPBENCH_TEST_PANIC") {
+        panic!("{message}");
+    }
     let args = match cli::Cli::try_parse() {
         Ok(args) => args,
         Err(e) => return cli::report_parse_error(e),
@@ -59,7 +87,11 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(message) => {
-            eprintln!("graspbench: error: {message}");
+            // Every error is one line, even one quoting a newline from its input.
+            eprintln!(
+                "graspbench: error: {}",
+                grasp_solvers::io::one_line(&message)
+            );
             ExitCode::from(2)
         }
     }

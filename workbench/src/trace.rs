@@ -244,7 +244,8 @@ impl BudgetTracer {
     /// binds (the solver stopped on its own before using it all): larger limits would repeat that
     /// answer.
     pub fn solve(&mut self, d: &Wrench, steps: usize) -> Result<Vec<TraceStep>, SolverError> {
-        let mut out = Vec::with_capacity(steps);
+        // Grown as the steps run (most stop long before `steps`), never reserved up front.
+        let mut out = Vec::new();
         for k in 1..=steps {
             if self.by_budget.len() < k {
                 self.by_budget.resize_with(k, || None);
