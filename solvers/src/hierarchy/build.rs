@@ -136,16 +136,41 @@ type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
 fn axis_points(set: &WrenchSet) -> Result<Vec<AxisPoint>, SolverError> {
     let grasp = set.grasp();
     let frame = *grasp.frame();
-    let mut solver = RayShooting::new(RayShootingSettings {
+    let first = RayShootingSettings {
         tolerance: 1e-9,
         ..Default::default()
-    })
-    .prepare(grasp, set.magnitude())?;
+    };
+    // Near-degenerate grasps (a contact listed twice, issue 16) can break the first solve's
+    // dual-smoothed pricing; an axis point needs only feasible forces, so a solve that ends
+    // without any is retried with plain pricing, then also without the Newton polish at a looser
+    // tolerance, before the build gives up.
+    let retries = [
+        RayShootingSettings {
+            dual_smoothing: 0.0,
+            ..first
+        },
+        RayShootingSettings {
+            dual_smoothing: 0.0,
+            newton_gap: 0.0,
+            tolerance: 1e-6,
+            ..first
+        },
+    ];
+    let mut solver = RayShooting::new(first).prepare(grasp, set.magnitude())?;
     let mut out = Vec::with_capacity(12);
     for k in 0..12 {
         let mut e = Wrench::zeros();
         e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
-        let sol = solver.solve(&frame.to_grasp_units(&e))?;
+        let wrench = frame.to_grasp_units(&e);
+        let mut sol = solver.solve(&wrench)?;
+        for retry in &retries {
+            if sol.status == Status::Infeasible || sol.upper_bound.is_some() {
+                break;
+            }
+            sol = RayShooting::new(*retry)
+                .prepare(grasp, set.magnitude())?
+                .solve(&wrench)?;
+        }
         let sigma = match (sol.status, sol.upper_bound) {
             (Status::Infeasible, _) => {
                 return Err(SolverError::NotForceClosure {

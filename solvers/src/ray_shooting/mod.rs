@@ -276,6 +276,30 @@ impl RayShootingPrepared {
                 &mut (),
             )?
         };
+        // Dual-smoothed pricing can break down on near-degenerate sets (a contact listed twice,
+        // issue 16) where plain pricing does not: one cold retry with it off, counted in full.
+        let report = if matches!(report.termination, Termination::NumericalFailure)
+            && self.settings.dual_smoothing > 0.0
+        {
+            let plain = RayShootingSettings {
+                dual_smoothing: 0.0,
+                ..self.settings
+            };
+            let mut retry = engine::shoot(
+                &self.set,
+                &d,
+                Start::Cold,
+                &plain,
+                &mut self.workspace,
+                &mut (),
+            )?;
+            retry.iterations += report.iterations;
+            retry.oracle_calls += report.oracle_calls;
+            retry.lower_bound = retry.lower_bound.max(report.lower_bound);
+            retry
+        } else {
+            report
+        };
         self.write(&report, out);
         normalized.restore(out);
         for row in &mut self.trace {
