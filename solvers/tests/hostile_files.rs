@@ -135,3 +135,55 @@ fn grasp_json_quoting_a_newline_is_a_one_line_error() {
         assert!(!e.contains('\n') && !e.contains('\r'), "{e}");
     }
 }
+
+/// A hierarchy built under one magnitude, its fingerprint forged to another's (CRC recomputed):
+/// its vertices are not points of the other magnitude's set as stated, so its facets certify
+/// little, but every answer must still be certified — a refinement that stalls from such a facet
+/// falls back to a cold solve, whose answer is ray shooting's.
+#[test]
+fn a_file_of_another_magnitude_with_a_forged_fingerprint_answers_as_ray_shooting_does() {
+    use grasp_solvers::random::wrench_directions;
+    use grasp_solvers::{Status, SupportOracle, WrenchSet};
+    use rand::SeedableRng;
+    let grasp = pinch();
+    for (built_for, loaded_as) in [
+        (Magnitude::NormalMax, Magnitude::NormalSum),
+        (Magnitude::WeightedMax, Magnitude::WeightedSum),
+        (Magnitude::NormalSum, Magnitude::NormalMax),
+        (Magnitude::WeightedSum, Magnitude::WeightedMax),
+    ] {
+        let h = build(&grasp, built_for, &HierarchySettings::default()).unwrap();
+        let mut bytes = h.to_bytes();
+        let forged = WrenchSet::new(&grasp, loaded_as).fingerprint();
+        bytes[12..20].copy_from_slice(&forged.to_le_bytes());
+        let n = bytes.len();
+        let crc = crc32fast::hash(&bytes[..n - 4]);
+        bytes[n - 4..].copy_from_slice(&crc.to_le_bytes());
+        let Ok(loaded) = Hierarchy::from_bytes(&bytes, &grasp, loaded_as) else {
+            continue; // refused outright: also fine
+        };
+        let mut p =
+            HierarchyPrepared::new(std::sync::Arc::new(loaded), HierarchySettings::default())
+                .unwrap();
+        let mut rs = RayShooting::new(RayShootingSettings::default())
+            .prepare(&grasp, loaded_as)
+            .unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(16);
+        for w in wrench_directions(&grasp, 40, &mut rng) {
+            let a = p.solve(&w).unwrap();
+            let r = rs.solve(&w).unwrap();
+            assert_eq!(r.status, Status::Solved);
+            assert_eq!(
+                a.status,
+                Status::Solved,
+                "{built_for} file loaded as {loaded_as}: {a:?}"
+            );
+            let (lo, up) = (r.lower_bound.unwrap(), r.upper_bound.unwrap());
+            let s = a.sigma.unwrap();
+            assert!(
+                s >= lo * (1.0 - 1e-9) && s <= up * (1.0 + 1e-5),
+                "{s} vs [{lo}, {up}]"
+            );
+        }
+    }
+}

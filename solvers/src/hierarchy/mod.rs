@@ -959,6 +959,27 @@ impl HierarchyPrepared {
             self.counters.pivots += 1;
         }
         write_report(set, &report, self.refinement.engine.forces(), out);
+        if matches!(out.status, Status::Stalled | Status::NumericalFailure) {
+            // A refinement that stalls from the located facet (a facet that fits the set badly,
+            // as in a forged file, issue 16) falls back to a cold solve, which needs nothing from
+            // the structure; what the location visited stays reported.
+            self.counters.fallbacks += 1;
+            self.last_leaf = None;
+            let (visited, located, calls) = (out.facets_visited, out.located_gap, out.oracle_calls);
+            out.reset(Status::NumericalFailure);
+            out.facets_visited = visited;
+            out.located_gap = located;
+            out.oracle_calls = calls;
+            let report = engine::shoot(
+                set,
+                &d,
+                Start::Cold,
+                &self.refinement.settings,
+                &mut self.refinement.engine,
+                &mut (),
+            )?;
+            write_report(set, &report, self.refinement.engine.forces(), out);
+        }
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
         {
