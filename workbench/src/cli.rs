@@ -86,7 +86,9 @@ pub struct BuildArgs {
     /// Budget: live facets.
     #[arg(long, value_name = "N")]
     pub max_facets: Option<usize>,
-    /// Budget: memory of the structure, MiB.
+    /// Budget: memory the finished structure retains, MiB (its facet tables; the build's
+    /// transient heap peak is higher: measured at 2.1–3.0× the budget, `cargo run --release -p
+    /// grasp-solvers --example build_memory`).
     #[arg(long, value_name = "MIB", value_parser = parse_positive)]
     pub max_memory_mib: Option<f64>,
     /// Budget: build time, seconds.

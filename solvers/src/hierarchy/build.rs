@@ -259,6 +259,7 @@ pub fn build_observed(
     let mut trace = Vec::new();
     let mut refused = 0usize;
     let mut skipped = 0usize;
+    let mut growth = 0usize;
     let stop = loop {
         let Some(worst) = queue.peek().copied() else {
             break BuildStop::Target;
@@ -271,7 +272,9 @@ pub fn build_observed(
         if worst.gap <= epsilon {
             break BuildStop::Target;
         }
-        if hull.live_count() >= settings.max_facets {
+        // One insertion adds many facets at once: stop before one that could cross the budget,
+        // judged by the largest net growth of an insertion so far (issue 16: up to 9% over).
+        if hull.live_count() + growth > settings.max_facets {
             break BuildStop::Facets;
         }
         let memory = estimated_memory(&hull, m) + forces.capacity() * 32 + gap.capacity() * 8;
@@ -285,8 +288,10 @@ pub fn build_observed(
         set.support(&Wrench::from(facet.normal), &mut support);
         oracle_calls += 1;
         let p: [f64; 6] = support.wrench.into();
+        let live_before = hull.live_count();
         match hull.insert(p, Some(worst.facet)) {
             Inserted::Added(k) => {
+                growth = growth.max(hull.live_count().saturating_sub(live_before));
                 observe(&hull);
                 forces.extend_from_slice(&support.forces);
                 let ins = hull.insertions()[k as usize];

@@ -103,7 +103,12 @@ pub struct HierarchySettings {
     pub epsilon: Option<f64>,
     /// Budget: live facets.
     pub max_facets: usize,
-    /// Budget: bytes of the prepared structure.
+    /// Budget: bytes the prepared structure retains ([`Hierarchy::memory_bytes`]). The build's
+    /// transient heap peak is higher: measured at 2.1–3.0× this budget (4-contact sphere grasps,
+    /// budgets of 4–64 MiB, `examples/build_memory.rs`).
+    ///
+    /// The facet budget stops the build before an insertion that could cross it (judged by the
+    /// largest net growth of an insertion so far), so a build ends at most about 1% above it.
     pub max_memory_bytes: usize,
     /// Budget: build time, seconds.
     pub max_build_seconds: f64,
