@@ -26,11 +26,20 @@ use crate::solution::{Solution, SolverError, check_wrench};
 /// (the scale of spin moments and torques in grasp units).
 pub const WRENCH_RANGE: std::ops::RangeInclusive<f64> = 1e-280..=1e280;
 
-/// `x · 2ᵉ`, exact whenever the result is a normal number (in two steps, since `2ᵉ` alone
-/// overflows for `|e| > 1023`).
-pub(crate) fn times_pow2(x: f64, e: i32) -> f64 {
-    let half = e / 2;
-    x * 2f64.powi(half) * 2f64.powi(e - half)
+/// `x · 2ᵉ`, exact whenever the result is a normal number (in steps of at most `2⁹⁰⁰`, since `2ᵉ`
+/// alone overflows for `|e| > 1023`; a step never takes a normal `x` through the subnormals
+/// unless the result is one).
+pub(crate) fn times_pow2(mut x: f64, mut e: i32) -> f64 {
+    const STEP: i32 = 900;
+    while e > STEP {
+        x *= 2f64.powi(STEP);
+        e -= STEP;
+    }
+    while e < -STEP {
+        x *= 2f64.powi(-STEP);
+        e += STEP;
+    }
+    x * 2f64.powi(e)
 }
 
 /// The exponent `k` with `2ᵏ ≤ x < 2ᵏ⁺¹` (up to one for rounding of the logarithm), for a
@@ -125,6 +134,8 @@ mod tests {
         assert_eq!(times_pow2(1.0, -1074), 5e-324);
         assert_eq!(times_pow2(times_pow2(0.7, -1000), 1000), 0.7);
         assert_eq!(times_pow2(times_pow2(0.7, 1000), -1000), 0.7);
+        assert_eq!(times_pow2(times_pow2(5e-324, 2000), -2000), 5e-324);
+        assert_eq!(times_pow2(f64::MAX, -2000).log2().round(), 1024.0 - 2000.0);
         for x in [5e-324, 1e-310, 1e-200, 1.0, 1e200, f64::MAX] {
             let k = exponent(x);
             let m = times_pow2(x, -k);
