@@ -128,6 +128,11 @@ impl Probes {
     }
 }
 
+/// The time of assembling the structure after the insertions, as a share of the insertion
+/// loop's (measured with `examples/build_memory.rs --time` on 4-contact sphere grasps, all four
+/// magnitudes, budgets of 0.2–1 s).
+const ASSEMBLY_SHARE: f64 = 0.18;
+
 /// A point of `W` on an axis with its per-contact forces.
 type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
 
@@ -281,7 +286,10 @@ pub fn build_observed(
         if memory >= settings.max_memory_bytes {
             break BuildStop::Memory;
         }
-        if start.elapsed().as_secs_f64() >= settings.max_build_seconds {
+        // Assembling the finished structure (leaf inverses, neighbours, seeds) costs time in
+        // proportion to the facets, measured at 12–22% of the insertion loop's (issue 16: builds
+        // ran 11–22% over their time budget): the loop leaves it that share of the budget.
+        if start.elapsed().as_secs_f64() * (1.0 + ASSEMBLY_SHARE) >= settings.max_build_seconds {
             break BuildStop::Time;
         }
         queue.pop();
