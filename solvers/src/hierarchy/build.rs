@@ -128,6 +128,11 @@ impl Probes {
     }
 }
 
+/// The time of assembling the structure after the insertions, as a share of the insertion
+/// loop's (measured with `examples/build_memory.rs --time` on 4-contact sphere grasps, all four
+/// magnitudes, budgets of 0.2–1 s).
+const ASSEMBLY_SHARE: f64 = 0.18;
+
 /// A point of `W` on an axis with its per-contact forces.
 type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
 
@@ -136,16 +141,41 @@ type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
 fn axis_points(set: &WrenchSet) -> Result<Vec<AxisPoint>, SolverError> {
     let grasp = set.grasp();
     let frame = *grasp.frame();
-    let mut solver = RayShooting::new(RayShootingSettings {
+    let first = RayShootingSettings {
         tolerance: 1e-9,
         ..Default::default()
-    })
-    .prepare(grasp, set.magnitude())?;
+    };
+    // Near-degenerate grasps (a contact listed twice, issue 16) can break the first solve's
+    // dual-smoothed pricing; an axis point needs only feasible forces, so a solve that ends
+    // without any is retried with plain pricing, then also without the Newton polish at a looser
+    // tolerance, before the build gives up.
+    let retries = [
+        RayShootingSettings {
+            dual_smoothing: 0.0,
+            ..first
+        },
+        RayShootingSettings {
+            dual_smoothing: 0.0,
+            newton_gap: 0.0,
+            tolerance: 1e-6,
+            ..first
+        },
+    ];
+    let mut solver = RayShooting::new(first).prepare(grasp, set.magnitude())?;
     let mut out = Vec::with_capacity(12);
     for k in 0..12 {
         let mut e = Wrench::zeros();
         e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
-        let sol = solver.solve(&frame.to_grasp_units(&e))?;
+        let wrench = frame.to_grasp_units(&e);
+        let mut sol = solver.solve(&wrench)?;
+        for retry in &retries {
+            if sol.status == Status::Infeasible || sol.upper_bound.is_some() {
+                break;
+            }
+            sol = RayShooting::new(*retry)
+                .prepare(grasp, set.magnitude())?
+                .solve(&wrench)?;
+        }
         let sigma = match (sol.status, sol.upper_bound) {
             (Status::Infeasible, _) => {
                 return Err(SolverError::NotForceClosure {
@@ -234,6 +264,7 @@ pub fn build_observed(
     let mut trace = Vec::new();
     let mut refused = 0usize;
     let mut skipped = 0usize;
+    let mut growth = 0usize;
     let stop = loop {
         let Some(worst) = queue.peek().copied() else {
             break BuildStop::Target;
@@ -246,22 +277,29 @@ pub fn build_observed(
         if worst.gap <= epsilon {
             break BuildStop::Target;
         }
-        if hull.live_count() >= settings.max_facets {
+        // One insertion adds many facets at once: stop before one that could cross the budget,
+        // judged by the largest net growth of an insertion so far (issue 16: up to 9% over).
+        if hull.live_count() + growth > settings.max_facets {
             break BuildStop::Facets;
         }
         let memory = estimated_memory(&hull, m) + forces.capacity() * 32 + gap.capacity() * 8;
         if memory >= settings.max_memory_bytes {
             break BuildStop::Memory;
         }
-        if start.elapsed().as_secs_f64() >= settings.max_build_seconds {
+        // Assembling the finished structure (leaf inverses, neighbours, seeds) costs time in
+        // proportion to the facets, measured at 12–22% of the insertion loop's (issue 16: builds
+        // ran 11–22% over their time budget): the loop leaves it that share of the budget.
+        if start.elapsed().as_secs_f64() * (1.0 + ASSEMBLY_SHARE) >= settings.max_build_seconds {
             break BuildStop::Time;
         }
         queue.pop();
         set.support(&Wrench::from(facet.normal), &mut support);
         oracle_calls += 1;
         let p: [f64; 6] = support.wrench.into();
+        let live_before = hull.live_count();
         match hull.insert(p, Some(worst.facet)) {
             Inserted::Added(k) => {
+                growth = growth.max(hull.live_count().saturating_sub(live_before));
                 observe(&hull);
                 forces.extend_from_slice(&support.forces);
                 let ins = hull.insertions()[k as usize];

@@ -42,13 +42,14 @@ pub use store::StoreError;
 
 use crate::hull::{Hull, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
+use crate::normalize::Normalized;
 use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::random::unit_wrench;
 use crate::ray_shooting::engine::{self, Start, Workspace};
 use crate::ray_shooting::newton;
 use crate::ray_shooting::{RayShootingSettings, write_report};
-use crate::solution::{Solution, SolverError, Status, check_wrench};
+use crate::solution::{Solution, SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
 /// How a query finds the facet its ray crosses.
@@ -102,7 +103,12 @@ pub struct HierarchySettings {
     pub epsilon: Option<f64>,
     /// Budget: live facets.
     pub max_facets: usize,
-    /// Budget: bytes of the prepared structure.
+    /// Budget: bytes the prepared structure retains ([`Hierarchy::memory_bytes`]). The build's
+    /// transient heap peak is higher: measured at 2.1–3.0× this budget (4-contact sphere grasps,
+    /// budgets of 4–64 MiB, `examples/build_memory.rs`).
+    ///
+    /// The facet budget stops the build before an insertion that could cross it (judged by the
+    /// largest net growth of an insertion so far), so a build ends at most about 1% above it.
     pub max_memory_bytes: usize,
     /// Budget: build time, seconds.
     pub max_build_seconds: f64,
@@ -161,42 +167,88 @@ impl HierarchySettings {
     }
 
     /// Checks the ranges.
+    ///
+    /// Every field has a stated range, upper ends included: a saved hierarchy's settings pass
+    /// through here too ([`Hierarchy::from_bytes`]), and a file can hold any number (issue 16:
+    /// `seeds = 2⁶⁴−1` was a capacity overflow, `1e9` a hang). The limits are far above any
+    /// useful value: [`HierarchySettings::MAX_SEEDS`], [`HierarchySettings::MAX_PROBES`],
+    /// [`HierarchySettings::MAX_ITERATIONS`], facets within the `u32` facet ids, a build of at most
+    /// [`HierarchySettings::MAX_BUILD_SECONDS`], ε and the tolerance (relative gaps) at most
+    /// [`HierarchySettings::MAX_GAP`].
     pub fn validate(&self) -> Result<(), SolverError> {
         let bad = |m: String| Err(SolverError::InvalidSettings(m));
         if let Some(e) = self.epsilon
-            && !(e > 0.0 && e.is_finite())
+            && !(e > 0.0 && e <= Self::MAX_GAP)
         {
-            return bad(format!("hierarchy epsilon must be positive, got {e}"));
-        }
-        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
             return bad(format!(
-                "hierarchy tolerance must be positive, got {}",
+                "hierarchy epsilon must be in (0, {:e}], got {e}",
+                Self::MAX_GAP
+            ));
+        }
+        if !(self.tolerance > 0.0 && self.tolerance <= Self::MAX_GAP) {
+            return bad(format!(
+                "hierarchy tolerance must be in (0, {:e}], got {}",
+                Self::MAX_GAP,
                 self.tolerance
             ));
         }
-        if self.max_facets < 64 {
+        if !(64..=Self::MAX_FACETS).contains(&self.max_facets) {
             return bad(format!(
-                "hierarchy max_facets must be at least 64 (the initial polytope), got {}",
+                "hierarchy max_facets must be at least 64 (the initial polytope) and at most {}, got {}",
+                Self::MAX_FACETS,
                 self.max_facets
             ));
         }
-        if !(self.max_build_seconds > 0.0) {
+        if !(self.max_build_seconds > 0.0 && self.max_build_seconds <= Self::MAX_BUILD_SECONDS) {
             return bad(format!(
-                "hierarchy max_build_seconds must be positive, got {}",
+                "hierarchy max_build_seconds must be in (0, {}], got {}",
+                Self::MAX_BUILD_SECONDS,
                 self.max_build_seconds
             ));
         }
-        if self.max_iterations == 0 {
-            return bad("hierarchy max_iterations must be positive".into());
+        if !(1..=Self::MAX_ITERATIONS).contains(&self.max_iterations) {
+            return bad(format!(
+                "hierarchy max_iterations must be in 1 ..= {}, got {}",
+                Self::MAX_ITERATIONS,
+                self.max_iterations
+            ));
         }
-        if self.seeds == 0 {
-            return bad("hierarchy seeds must be positive".into());
+        if !(1..=Self::MAX_SEEDS).contains(&self.seeds) {
+            return bad(format!(
+                "hierarchy seeds must be in 1 ..= {}, got {}",
+                Self::MAX_SEEDS,
+                self.seeds
+            ));
         }
-        if self.trace && self.probes == 0 {
-            return bad("hierarchy probes must be positive when tracing".into());
+        if !(self.newton_below >= 0.0 && self.newton_below <= 1.0) {
+            return bad(format!(
+                "hierarchy newton_below must be in [0, 1], got {}",
+                self.newton_below
+            ));
+        }
+        if self.probes > Self::MAX_PROBES || (self.trace && self.probes == 0) {
+            return bad(format!(
+                "hierarchy probes must be at most {} (and positive when tracing), got {}",
+                Self::MAX_PROBES,
+                self.probes
+            ));
         }
         Ok(())
     }
+
+    /// Largest accepted ε and tolerance (relative gaps; a large tolerance means "answer from the
+    /// located facet, never refine").
+    pub const MAX_GAP: f64 = 1e6;
+    /// Largest accepted `seeds` (each seed is one scan of the leaves when a hierarchy is made).
+    pub const MAX_SEEDS: usize = 4096;
+    /// Largest accepted `probes` of a build trace.
+    pub const MAX_PROBES: usize = 1 << 20;
+    /// Largest accepted refinement pivot limit.
+    pub const MAX_ITERATIONS: usize = 10_000_000;
+    /// Largest accepted facet budget: facet ids are `u32`, one value reserved.
+    pub const MAX_FACETS: usize = u32::MAX as usize - 1;
+    /// Largest accepted time budget of a build, seconds (a week).
+    pub const MAX_BUILD_SECONDS: f64 = 7.0 * 86400.0;
 }
 
 /// Why the build stopped.
@@ -810,7 +862,19 @@ impl HierarchyPrepared {
         guess: Option<(u32, u32)>,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        check_wrench(wrench)?;
+        // At unit scale (exactly, by a power of two), and the answer brought back.
+        let normalized = Normalized::new(self.hierarchy.wrench_set(), wrench)?;
+        self.answer_normalized(&normalized.wrench, guess, out)?;
+        normalized.restore(out);
+        Ok(())
+    }
+
+    fn answer_normalized(
+        &mut self,
+        wrench: &Wrench,
+        guess: Option<(u32, u32)>,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
         let start = Instant::now();
         let h: &Hierarchy = &self.hierarchy;
         let set = h.wrench_set();
@@ -900,6 +964,27 @@ impl HierarchyPrepared {
             self.counters.pivots += 1;
         }
         write_report(set, &report, self.refinement.engine.forces(), out);
+        if matches!(out.status, Status::Stalled | Status::NumericalFailure) {
+            // A refinement that stalls from the located facet (a facet that fits the set badly,
+            // as in a forged file, issue 16) falls back to a cold solve, which needs nothing from
+            // the structure; what the location visited stays reported.
+            self.counters.fallbacks += 1;
+            self.last_leaf = None;
+            let (visited, located, calls) = (out.facets_visited, out.located_gap, out.oracle_calls);
+            out.reset(Status::NumericalFailure);
+            out.facets_visited = visited;
+            out.located_gap = located;
+            out.oracle_calls = calls;
+            let report = engine::shoot(
+                set,
+                &d,
+                Start::Cold,
+                &self.refinement.settings,
+                &mut self.refinement.engine,
+                &mut (),
+            )?;
+            write_report(set, &report, self.refinement.engine.forces(), out);
+        }
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
         {
