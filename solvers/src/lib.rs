@@ -38,6 +38,7 @@
 
 mod clarabel_backend;
 pub mod closure;
+pub mod engine;
 pub mod hierarchy;
 pub mod hull;
 pub mod io;

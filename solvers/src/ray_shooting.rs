@@ -64,11 +64,7 @@ use crate::oracle::WrenchSet;
 use crate::solution::{Solution, SolverError, Status, TraceRow, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
-mod basis;
-pub mod engine;
-pub mod newton;
-
-pub use basis::{Basis, POINT_TOLERANCE};
+pub use crate::engine::{self, Basis, POINT_TOLERANCE, newton};
 use engine::{Report, Start, Termination, TraceRecorder, Workspace};
 
 /// Settings of the ray-shooting solver.

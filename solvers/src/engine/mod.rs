@@ -56,12 +56,17 @@ use std::time::Instant;
 
 use nalgebra::{Matrix6, Vector6};
 
-use super::RayShootingSettings;
-use super::basis::{Basis, check_point};
-use super::newton::{self, ContactRole};
+use basis::check_point;
+use newton::ContactRole;
+use crate::ray_shooting::RayShootingSettings;
 use crate::model::Wrench;
 use crate::oracle::{DualBound, SupportOracle, SupportPoint, WrenchSet};
 use crate::solution::{SolverError, TraceRow};
+
+mod basis;
+pub mod newton;
+
+pub use basis::{Basis, POINT_TOLERANCE};
 
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
 const FEASIBILITY: f64 = 1e-12;
