@@ -64,8 +64,8 @@ use crate::oracle::WrenchSet;
 use crate::solution::{Solution, SolverError, Status, TraceRow, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
-pub use crate::engine::{self, Basis, POINT_TOLERANCE, newton};
-use engine::{Report, Start, Termination, TraceRecorder, Workspace};
+use crate::engine::{self, EngineSettings, Report, Start, TraceRecorder, Workspace};
+pub use crate::engine::{Basis, POINT_TOLERANCE};
 
 /// Settings of the ray-shooting solver.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -94,7 +94,7 @@ pub struct RayShootingSettings {
     pub newton_gap: f64,
     /// Newton steps per polish.
     pub newton_steps: usize,
-    /// Polish warm starts too. Off by default: along a trajectory the warm basis is usually one
+    /// Polish warm starts too ([`EngineSettings::newton_warm`]). Off by default: along a trajectory the warm basis is usually one
     /// or two pivots from a certified answer, cheaper than Newton steps, and a polished answer
     /// leaves a coarser basis for the next query.
     pub newton_warm: bool,
@@ -102,50 +102,45 @@ pub struct RayShootingSettings {
 
 impl Default for RayShootingSettings {
     fn default() -> Self {
+        let engine = EngineSettings::default();
         RayShootingSettings {
-            tolerance: 1e-6,
-            max_iterations: 1000,
-            refactor_every: 24,
-            big_m: 1e4,
+            tolerance: engine.tolerance,
+            max_iterations: engine.max_iterations,
+            refactor_every: engine.refactor_every,
+            big_m: engine.big_m,
             warm_start: false,
             trace: false,
-            dual_smoothing: 0.4,
-            newton_gap: 3e-2,
-            newton_steps: 8,
-            newton_warm: false,
+            dual_smoothing: engine.dual_smoothing,
+            newton_gap: engine.newton_gap,
+            newton_steps: engine.newton_steps,
+            newton_warm: engine.newton_warm,
         }
     }
 }
 
 impl RayShootingSettings {
-    /// Checks the ranges.
+    /// What the engine reads of these settings.
+    pub fn engine(&self) -> EngineSettings {
+        EngineSettings {
+            tolerance: self.tolerance,
+            max_iterations: self.max_iterations,
+            refactor_every: self.refactor_every,
+            big_m: self.big_m,
+            dual_smoothing: self.dual_smoothing,
+            newton_gap: self.newton_gap,
+            newton_steps: self.newton_steps,
+            newton_warm: self.newton_warm,
+        }
+    }
+
+    /// Checks the ranges (the engine's, named as ray shooting's).
     pub fn validate(&self) -> Result<(), SolverError> {
-        let bad = |m: String| Err(SolverError::InvalidSettings(m));
-        if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
-            return bad(format!(
-                "ray-shooting tolerance must be positive, got {}",
-                self.tolerance
-            ));
-        }
-        if self.max_iterations == 0 {
-            return bad("ray-shooting max_iterations must be positive".into());
-        }
-        if self.refactor_every == 0 {
-            return bad("ray-shooting refactor_every must be positive".into());
-        }
-        if !(0.0..1.0).contains(&self.dual_smoothing) {
-            return bad(format!(
-                "ray-shooting dual_smoothing must be in [0, 1), got {}",
-                self.dual_smoothing
-            ));
-        }
-        if !(self.big_m > 1.0 && self.big_m.is_finite()) {
-            return bad(format!(
-                "ray-shooting big_m must be > 1, got {}",
-                self.big_m
-            ));
-        }
-        Ok(())
+        self.engine().validate().map_err(|e| match e {
+            SolverError::InvalidSettings(m) => {
+                SolverError::InvalidSettings(format!("ray-shooting {m}"))
+            }
+            e => e,
+        })
     }
 }
 
@@ -250,13 +245,14 @@ impl RayShootingPrepared {
         check_wrench(wrench)?;
         let clock = Instant::now();
         let d = self.set.scale_wrench(wrench);
+        let engine_settings = self.settings.engine();
         let report = if self.settings.trace {
             let mut recorder = TraceRecorder::new(&mut self.trace);
             engine::shoot(
                 &self.set,
                 &d,
                 start,
-                &self.settings,
+                &engine_settings,
                 &mut self.workspace,
                 &mut recorder,
             )?
@@ -266,7 +262,7 @@ impl RayShootingPrepared {
                 &self.set,
                 &d,
                 start,
-                &self.settings,
+                &engine_settings,
                 &mut self.workspace,
                 &mut (),
             )?
@@ -279,39 +275,7 @@ impl RayShootingPrepared {
     /// The engine's report and forces as a [`Solution`] in grasp units.
     fn write(&self, report: &Report, out: &mut Solution) {
         out.reset(Status::NumericalFailure);
-        write_report(&self.set, report, self.workspace.forces(), out);
-    }
-}
-
-/// Writes an engine [`Report`] over what `out` already holds (the caller resets it, or keeps
-/// fields of its own such as a hierarchy's facets visited): the status its termination means,
-/// its iterations, its oracle calls added, the certified bounds, an infeasibility certificate,
-/// and `forces` (the engine workspace's answer, scaled) in grasp units when it has an upper bound.
-pub(crate) fn write_report(
-    set: &WrenchSet,
-    report: &Report,
-    forces: &[[f64; 4]],
-    out: &mut Solution,
-) {
-    out.status = match report.termination {
-        Termination::GapReached => Status::Solved,
-        Termination::IterationLimit => Status::IterationLimit,
-        Termination::Stalled => Status::Stalled,
-        Termination::Infeasible { .. } => Status::Infeasible,
-        Termination::NumericalFailure => Status::NumericalFailure,
-    };
-    out.iterations = report.iterations;
-    out.oracle_calls += report.oracle_calls;
-    if report.lower_bound > 0.0 || report.upper_bound == Some(0.0) {
-        out.lower_bound = Some(report.lower_bound);
-    }
-    if let Termination::Infeasible { direction } = report.termination {
-        out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&direction));
-    }
-    if let Some(sigma) = report.upper_bound {
-        out.sigma = Some(sigma);
-        out.upper_bound = Some(sigma);
-        set.write_contact_forces(forces, &mut out.contacts);
+        report.write_into(&self.set, self.workspace.forces(), out);
     }
 }
 

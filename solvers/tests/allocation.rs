@@ -6,9 +6,9 @@
 //! measured region. A region counts every allocation, reallocations included; the first query of
 //! each solver is left outside it, since buffers take their size there.
 
+use grasp_solvers::engine::{self, Start, Workspace};
 use grasp_solvers::polytope::Polytope;
 use grasp_solvers::random::{GraspSampler, wrench_directions};
-use grasp_solvers::ray_shooting::engine::{self, Start, Workspace};
 use grasp_solvers::{
     ForceDistributor, Magnitude, PreparedGrasp, RayShooting, RayShootingSettings, Solution, Status,
     Wrench,
@@ -128,7 +128,7 @@ fn repeated_warm_starts_from_a_given_basis_allocate_nothing() {
         let basis = solver.last_basis().unwrap();
         let set = solver.wrench_set().clone();
         let mut ws = Workspace::new(grasp.len());
-        let settings = RayShootingSettings::default();
+        let settings = RayShootingSettings::default().engine();
         let d0 = set.scale_wrench(&wrenches[0]);
         engine::shoot(&set, &d0, Start::Basis(&basis), &settings, &mut ws, &mut ()).unwrap();
         let scaled: Vec<Wrench> = wrenches.iter().map(|w| set.scale_wrench(w)).collect();
@@ -151,7 +151,7 @@ fn the_engine_on_an_explicit_polytope_allocates_nothing() {
         .collect();
     let cube = Polytope::new(points).unwrap();
     let mut ws = Workspace::new(64);
-    let settings = RayShootingSettings::default();
+    let settings = RayShootingSettings::default().engine();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let ds: Vec<Wrench> = (0..30)
         .map(|_| grasp_solvers::random::unit_wrench(&mut rng))

@@ -1,10 +1,10 @@
 //! The ray-shooting engine as a seam: on an explicit polytope against hand-computed gauges, from
 //! every kind of start, and refusing bases that are not what they claim to be.
 
+use grasp_solvers::engine::{self, EngineSettings, Start, Termination, Workspace};
 use grasp_solvers::oracle::SupportOracle;
 use grasp_solvers::polytope::Polytope;
 use grasp_solvers::random::{GraspSampler, unit_wrench, wrench_directions};
-use grasp_solvers::ray_shooting::engine::{self, Start, Termination, Workspace};
 use grasp_solvers::{
     Basis, ForceDistributor, Magnitude, PreparedGrasp, RayShooting, RayShootingSettings,
     SolverError, Status, SupportPoint, Wrench, WrenchSet, verify,
@@ -36,8 +36,8 @@ fn cube() -> Polytope {
     .unwrap()
 }
 
-fn exact(tolerance: f64) -> RayShootingSettings {
-    RayShootingSettings {
+fn exact(tolerance: f64) -> EngineSettings {
+    EngineSettings {
         tolerance,
         ..Default::default()
     }

@@ -26,8 +26,8 @@
 
 use std::time::Instant;
 
+use grasp_solvers::engine::{self, Start, TraceRecorder, Workspace};
 use grasp_solvers::hierarchy::{Hierarchy, build};
-use grasp_solvers::ray_shooting::engine::{self, Start, TraceRecorder, Workspace};
 use grasp_solvers::{
     Grasp, HierarchySettings, Magnitude, PreparedGrasp, RayShootingSettings, SolverChoice,
     SolverError, Status, SupportOracle, SupportPoint, Wrench,
@@ -160,7 +160,7 @@ impl FacetTracer {
             set as &dyn SupportOracle,
             &scaled,
             Start::Points(&self.points),
-            &self.refine,
+            &self.refine.engine(),
             &mut self.workspace,
             &mut TraceRecorder::new(&mut rows),
         )?;

@@ -1,7 +1,7 @@
 //! The ray-shooting engine: revised simplex with column generation over the points of any
 //! [`SupportOracle`], as one free function, [`shoot`], over a borrowed [`Workspace`].
 //!
-//! This is the in-place tier under [`RayShootingPrepared`](super::RayShootingPrepared), the seam
+//! This is the in-place tier under [`RayShootingPrepared`](crate::ray_shooting::RayShootingPrepared), the seam
 //! the polytope hierarchy and any other caller reuse (parry's GJK and ray casts over any support
 //! map are the pattern). The wrench comes in scaled coordinates; the caller says where to
 //! [`Start`]; the engine reports how it ended as data ([`Termination`], argmin's style) with the
@@ -38,7 +38,7 @@
 //!   at once.
 //! * **Pricing** is dual-smoothed (Wentges 1997): the oracle is first called between `u` and the
 //!   dual point of the best lower bound, and that support point enters if it improves on the basis.
-//! * **Newton polish** ([`super::newton`]): once the gap is below `newton_gap`, for oracles with a
+//! * **Newton polish** ([`newton`]): once the gap is below `newton_gap`, for oracles with a
 //!   contact structure, the dual KKT system is solved from the best dual point and the roles the
 //!   basis' forces name; its forces, when accepted, are the answer.
 //! * **Infeasibility certificates.** With artificial weight left near a Big-M optimum, the
@@ -46,27 +46,29 @@
 //!   the polar of the wrench cone is curved there — the hyperplane `u_Iᵀw = 0` passes through the
 //!   basis' real points, which sit on the far boundary of the set — and that is what ran solves on
 //!   grasps that are not force closure into the iteration limit. So the engine finishes the
-//!   certificate by Newton instead ([`newton::certify_infeasible`]: the contacts near their polar
+//!   certificate by Newton instead ([`infeasible::certify_infeasible`]: the contacts near their polar
 //!   boundary held on it, the remaining artificial columns as normalizations, or for a
 //!   lower-dimensional set a projection onto the complement of its span), a few attempts as the
 //!   Big-M gap closes. Every certificate is checked through the oracle before it is reported.
 
-use std::cell::Cell;
-use std::time::Instant;
-
 use nalgebra::{Matrix6, Vector6};
 
-use basis::check_point;
-use newton::ContactRole;
-use crate::ray_shooting::RayShootingSettings;
 use crate::model::Wrench;
 use crate::oracle::{DualBound, SupportOracle, SupportPoint, WrenchSet};
-use crate::solution::{SolverError, TraceRow};
+use crate::solution::{Solution, SolverError, Status};
+use basis::check_point;
+use newton::ContactRole;
 
 mod basis;
+mod cholesky6;
+pub mod infeasible;
 pub mod newton;
+mod observe;
+mod settings;
 
 pub use basis::{Basis, POINT_TOLERANCE};
+pub use observe::{Counted, Observer, Progress, TraceRecorder};
+pub use settings::EngineSettings;
 
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
 const FEASIBILITY: f64 = 1e-12;
@@ -143,7 +145,7 @@ pub enum Termination {
     Stalled,
     /// No forces balance the wrench: `direction` (scaled coordinates) has `h(u) ≈ 0 < uᵀd`, as
     /// [`DualBound::proves_infeasible`] states it, checked through the oracle before it is
-    /// reported (the engine aims at [`INFEASIBLE`](super::newton::INFEASIBLE), far stricter:
+    /// reported (the engine aims at [`INFEASIBLE`](infeasible::INFEASIBLE), far stricter:
     /// exact certificates have `h(u) = 0` to rounding).
     Infeasible {
         /// The certificate direction.
@@ -179,115 +181,32 @@ impl Report {
             _ => None,
         }
     }
-}
 
-/// The state after one iteration, as an [`Observer`] sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    /// Iterations so far.
-    pub iterations: usize,
-    /// Oracle calls so far.
-    pub oracle_calls: usize,
-    /// Best certified lower bound so far (0 while none).
-    pub lower_bound: f64,
-    /// The current basis' upper bound `Σ λ_j` (`None` while artificial columns carry weight or
-    /// the basis cone does not hold `d`).
-    pub upper_bound: Option<f64>,
-}
-
-/// Sees every iteration of a solve: traces, logs, convergence curves.
-pub trait Observer {
-    /// Called after each iteration (and once at the end).
-    fn observe(&mut self, progress: &Progress);
-}
-
-/// No observer: costs nothing.
-impl Observer for () {
-    #[inline]
-    fn observe(&mut self, _: &Progress) {}
-}
-
-/// An observer that records a [`TraceRow`] per iteration, timed from its creation.
-#[derive(Debug)]
-pub struct TraceRecorder<'a> {
-    rows: &'a mut Vec<TraceRow>,
-    start: Instant,
-}
-
-impl<'a> TraceRecorder<'a> {
-    /// Records into `rows` (cleared first), timing from now.
-    pub fn new(rows: &'a mut Vec<TraceRow>) -> TraceRecorder<'a> {
-        rows.clear();
-        TraceRecorder {
-            rows,
-            start: Instant::now(),
+    /// Writes this report over what `out` already holds (the caller resets it, or keeps fields
+    /// of its own such as a hierarchy's facets visited): the status its termination means, its
+    /// iterations, its oracle calls added, the certified bounds, an infeasibility certificate,
+    /// and `forces` (the workspace's answer, scaled) in grasp units when it has an upper bound.
+    pub fn write_into(&self, set: &WrenchSet, forces: &[[f64; 4]], out: &mut Solution) {
+        out.status = match self.termination {
+            Termination::GapReached => Status::Solved,
+            Termination::IterationLimit => Status::IterationLimit,
+            Termination::Stalled => Status::Stalled,
+            Termination::Infeasible { .. } => Status::Infeasible,
+            Termination::NumericalFailure => Status::NumericalFailure,
+        };
+        out.iterations = self.iterations;
+        out.oracle_calls += self.oracle_calls;
+        if self.lower_bound > 0.0 || self.upper_bound == Some(0.0) {
+            out.lower_bound = Some(self.lower_bound);
         }
-    }
-}
-
-impl Observer for TraceRecorder<'_> {
-    fn observe(&mut self, p: &Progress) {
-        self.rows.push(TraceRow {
-            iteration: p.iterations,
-            oracle_calls: p.oracle_calls,
-            lower_bound: p.lower_bound,
-            upper_bound: p.upper_bound,
-            gap: p
-                .upper_bound
-                .filter(|_| p.lower_bound > 0.0)
-                .map(|u| u / p.lower_bound - 1.0),
-            time_us: self.start.elapsed().as_secs_f64() * 1e6,
-        });
-    }
-}
-
-/// An oracle that counts its calls (support points and support values alike).
-pub struct Counted<'a, O: ?Sized> {
-    oracle: &'a O,
-    calls: Cell<usize>,
-}
-
-impl<'a, O: SupportOracle + ?Sized> Counted<'a, O> {
-    /// Wraps `oracle` with a zero count.
-    pub fn new(oracle: &'a O) -> Counted<'a, O> {
-        Counted {
-            oracle,
-            calls: Cell::new(0),
+        if let Termination::Infeasible { direction } = self.termination {
+            out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&direction));
         }
-    }
-
-    /// Calls so far.
-    pub fn calls(&self) -> usize {
-        self.calls.get()
-    }
-}
-
-impl<O: SupportOracle + ?Sized> SupportOracle for Counted<'_, O> {
-    fn contact_count(&self) -> usize {
-        self.oracle.contact_count()
-    }
-    fn support_value(&self, u: &Wrench) -> f64 {
-        self.calls.set(self.calls.get() + 1);
-        self.oracle.support_value(u)
-    }
-    fn support(&self, u: &Wrench, out: &mut SupportPoint) {
-        self.calls.set(self.calls.get() + 1);
-        self.oracle.support(u, out)
-    }
-    fn resultant(&self, forces: &[[f64; 4]]) -> Wrench {
-        self.oracle.resultant(forces)
-    }
-    fn sigma(&self, forces: &[[f64; 4]]) -> f64 {
-        self.oracle.sigma(forces)
-    }
-    fn cone_violation(&self, forces: &[[f64; 4]]) -> f64 {
-        self.oracle.cone_violation(forces)
-    }
-    fn fingerprint(&self) -> u64 {
-        self.oracle.fingerprint()
-    }
-    fn as_wrench_set(&self) -> Option<&WrenchSet> {
-        self.oracle.as_wrench_set()
+        if let Some(sigma) = self.upper_bound {
+            out.sigma = Some(sigma);
+            out.upper_bound = Some(sigma);
+            set.write_contact_forces(forces, &mut out.contacts);
+        }
     }
 }
 
@@ -323,6 +242,7 @@ pub struct Workspace {
     best_dual: Wrench,
     infeasible: Option<Wrench>,
     newton: newton::Workspace,
+    certificate: infeasible::Scratch,
     roles: Vec<ContactRole>,
     newton_attempts: usize,
     certificate_attempts: usize,
@@ -361,6 +281,7 @@ impl Workspace {
             best_dual: Wrench::zeros(),
             infeasible: None,
             newton: newton::Workspace::new(m),
+            certificate: infeasible::Scratch::new(m),
             roles: vec![ContactRole::Idle; m],
             newton_attempts: 0,
             certificate_attempts: 0,
@@ -422,7 +343,7 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
     oracle: &O,
     d: &Wrench,
     start: Start<'_>,
-    settings: &RayShootingSettings,
+    settings: &EngineSettings,
     ws: &mut Workspace,
     observer: &mut V,
 ) -> Result<Report, SolverError> {
@@ -549,7 +470,7 @@ impl Workspace {
     fn solve<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         start: Start<'_>,
         observer: &mut V,
@@ -628,7 +549,7 @@ impl Workspace {
     }
 
     /// Tries to finish an infeasibility certificate from the phase-one direction of the current
-    /// basis ([`newton::certify_infeasible`]), the artificial columns still in it as
+    /// basis ([`infeasible::certify_infeasible`]), the artificial columns still in it as
     /// normalizations.
     fn try_certificate<O: SupportOracle + ?Sized>(
         &mut self,
@@ -647,8 +568,14 @@ impl Workspace {
                 q += 1;
             }
         }
-        let u =
-            newton::certify_infeasible(oracle, d, &u0, &normalizers[..q], 16, &mut self.newton)?;
+        let u = infeasible::certify_infeasible(
+            oracle,
+            d,
+            &u0,
+            &normalizers[..q],
+            16,
+            &mut self.certificate,
+        )?;
         self.iterations += 1;
         Some(u)
     }
@@ -657,7 +584,7 @@ impl Workspace {
     fn try_polish<O: SupportOracle + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
     ) -> Option<f64> {
         let set = oracle.as_wrench_set()?;
@@ -896,7 +823,7 @@ impl Workspace {
     fn dual_phase<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         anchor: Wrench,
         observer: &mut V,
@@ -965,7 +892,7 @@ impl Workspace {
     fn rotate_about_ridge<O: SupportOracle + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         u: &Wrench,
         rho: &Wrench,
@@ -1027,7 +954,7 @@ impl Workspace {
     fn primal_phase<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         observer: &mut V,
     ) -> Outcome {
@@ -1129,7 +1056,7 @@ impl Workspace {
                 let hi = self.price(oracle, &ui, d);
                 let uid = ui.dot(d);
                 if self.infeasible.is_some()
-                    || (uid > 0.0 && hi <= newton::INFEASIBLE * uid / d.norm())
+                    || (uid > 0.0 && hi <= infeasible::INFEASIBLE * uid / d.norm())
                 {
                     return Outcome::Infeasible(ui);
                 }

@@ -36,13 +36,14 @@
 //! other means: it is an accelerator, never the only path to an answer. Iteration counts with and
 //! without it are in `results/2026-12-13-baselines/out/iterations.txt`.
 
-use nalgebra::{Matrix6, Vector4, Vector6};
+use nalgebra::{Matrix6, Vector6};
 
+use super::cholesky6::Cholesky6;
 use crate::model::{Magnitude, Wrench};
 use crate::oracle::{CurvatureForm, SupportOracle};
 
 /// Relative width of a kink: closer than this (relative to `‖G_iᵀu‖`) counts as on it.
-const KINK: f64 = 1e-9;
+pub(crate) const KINK: f64 = 1e-9;
 
 /// Relative KKT residual at which the iteration stops.
 const CONVERGED: f64 = 1e-14;
@@ -119,8 +120,6 @@ pub struct Workspace {
     maximizers: Vec<[f64; 4]>,
     /// Group of each contact (`usize::MAX`: not active).
     group: Vec<usize>,
-    /// How each contact is held by [`certify_infeasible`].
-    hold: Vec<Hold>,
 }
 
 impl Workspace {
@@ -130,7 +129,6 @@ impl Workspace {
             forces: vec![[0.0; 4]; contacts],
             maximizers: vec![[0.0; 4]; contacts],
             group: vec![usize::MAX; contacts],
-            hold: vec![Hold::Free; contacts],
         }
     }
 
@@ -621,315 +619,9 @@ fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
     }
 }
 
-/// The engine's own target for an infeasibility certificate: `h_W(u) ≤ INFEASIBLE · uᵀd/‖d‖`,
-/// a certified lower bound of at least 10¹² ‖d‖. It is five orders of magnitude stricter than the
-/// project's stated scale ([`DualBound::proves_infeasible`](crate::oracle::DualBound)), which every
-/// reported certificate passes as well: exact certificates have `h_W(u) = 0` to rounding, and
-/// the Newton finish gets there in a step or two more.
-pub const INFEASIBLE: f64 = 1e-12;
-
-/// A contact whose rim piece at the start is above `−ACTIVE · ‖G_iᵀu‖` is taken to bound the
-/// certificate (see [`certify_infeasible`]).
-const ACTIVE: f64 = 1e-3;
-
-/// How [`certify_infeasible`] holds a contact on the boundary of its polar cone.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Hold {
-    /// Not near its boundary: left free.
-    Free,
-    /// Its rim piece `r_i(u) = 0`, on this row.
-    RimPiece(usize),
-    /// Its dual `G_iᵀu = 0` on the components it transmits (normal; tangential with friction;
-    /// spin with torsional friction), from this row on.
-    Dual(usize, [bool; 4]),
-}
-
-/// The force components a contact transmits.
-fn transmitted(c: &crate::oracle::ScaledContact) -> [bool; 4] {
-    [true, c.mu > 0.0, c.mu > 0.0, c.mu_spin > 0.0]
-}
-
-/// Newton's method for an exact infeasibility certificate, from an approximate one.
-///
-/// `d` is infeasible iff some `u` has `h_W(u) = 0 < uᵀd`, and `h_W(u) = 0` iff every contact's
-/// dual `G_iᵀu` lies in the polar of its friction cone: the rim piece `r_i(u)` of docs/method.md
-/// §3.5 (`c1 + ρ` for 3a, `(a + μb)/sqrt(1 + μ²)` for 3b, the same zero set) is ≤ 0 for every
-/// contact — for either magnitude. A phase-one direction of the simplex (`u0`) approaches such a
-/// `u` only in the limit when the polar cone is curved there; this solves for the vertex it
-/// approaches instead: the contacts near their boundary at `u0` are held on it (`r_i(u) = 0`),
-/// and the artificial columns still in the basis keep their normalization (`uᵀa_k = 1`, one per
-/// entry of `normalizers`); a contact at the apex of its polar cone (no tangential dual) is held
-/// by its whole dual, `G_iᵀu = 0`, which is how lower-dimensional wrench sets are certified.
-/// Minimum-norm Newton steps on that system (at most six equations);
-/// the first iterate the oracle accepts — `uᵀd > 0` and `h_W(u) ≤` [`INFEASIBLE`] `· uᵀd/‖d‖` — is
-/// returned. `None` when the structure does not fit (a kink, more than six equations, no
-/// convergence); the caller carries on without it.
-pub fn certify_infeasible<O: SupportOracle + ?Sized>(
-    oracle: &O,
-    d: &Wrench,
-    u0: &Wrench,
-    normalizers: &[Wrench],
-    max_steps: usize,
-    ws: &mut Workspace,
-) -> Option<Wrench> {
-    let set = oracle.as_wrench_set()?;
-    let normal = set.magnitude().is_normal();
-    let accepted = |u: &Wrench| {
-        let ud = u.dot(d);
-        ud > 0.0 && oracle.support_value(u) <= INFEASIBLE * ud / d.norm()
-    };
-    if accepted(u0) {
-        return Some(*u0);
-    }
-    // A lower-dimensional wrench set (every contact's columns in a proper subspace) is certified
-    // by linear algebra alone: u0 projected onto the complement of that span has G_iᵀu = 0 for
-    // every contact, so h_W = 0 exactly.
-    let mut span = Matrix6::zeros();
-    for c in set.contacts() {
-        for (k, held) in transmitted(c).into_iter().enumerate() {
-            if held {
-                let g = c.map.column(k);
-                span.ger(1.0, &g, &g, 1.0);
-            }
-        }
-    }
-    let eigen = span.symmetric_eigen();
-    let largest = eigen.eigenvalues.amax();
-    let mut complement = Wrench::zeros();
-    for k in 0..6 {
-        if eigen.eigenvalues[k] <= 1e-12 * largest {
-            let v = eigen.eigenvectors.column(k);
-            complement += v * v.dot(u0);
-        }
-    }
-    if complement != Wrench::zeros() && accepted(&complement) {
-        return Some(complement);
-    }
-    // Each contact near its boundary is held on it: by its rim piece where that is smooth, and
-    // where it is at the kink of no tangential dual (the apex of the polar cone), by its dual
-    // itself, `G_iᵀu = 0` over the components it transmits.
-    let mut rows = normalizers.len();
-    for (slot, c) in ws.hold.iter_mut().zip(set.contacts()) {
-        let dual = c.dual_of(u0);
-        let near = -ACTIVE * dual.norm();
-        *slot = match c.curvature_form(&dual, normal, KINK, true) {
-            CurvatureForm::Smooth { h, .. } if h > near => Hold::RimPiece(rows),
-            CurvatureForm::Smooth { .. } => Hold::Free,
-            _ if dual[0] < near => Hold::Free,
-            _ => Hold::Dual(rows, transmitted(c)),
-        };
-        rows += match *slot {
-            Hold::Free => 0,
-            Hold::RimPiece(_) => 1,
-            Hold::Dual(_, k) => k.iter().filter(|x| **x).count(),
-        };
-        if rows > 6 {
-            return None;
-        }
-    }
-    if rows == 0 {
-        return None;
-    }
-    let mut u = *u0;
-    for _ in 0..max_steps {
-        let mut jacobian = Matrix6::zeros();
-        let mut residual = Vector6::zeros();
-        for (k, a) in normalizers.iter().enumerate() {
-            jacobian.set_row(k, &a.transpose());
-            residual[k] = u.dot(a) - 1.0;
-        }
-        for (c, hold) in set.contacts().iter().zip(&ws.hold) {
-            match *hold {
-                Hold::Free => {}
-                Hold::RimPiece(row) => {
-                    let dual = c.dual_of(&u);
-                    let CurvatureForm::Smooth { h, f, .. } =
-                        c.curvature_form(&dual, normal, KINK, true)
-                    else {
-                        return None;
-                    };
-                    let gradient = c.map * Vector4::from(f);
-                    jacobian.set_row(row, &gradient.transpose());
-                    residual[row] = h;
-                }
-                Hold::Dual(first, components) => {
-                    let held = (0..4).filter(|&k| components[k]);
-                    for (row, k) in (first..).zip(held) {
-                        let column = c.map.column(k);
-                        jacobian.set_row(row, &column.transpose());
-                        residual[row] = column.dot(&u);
-                    }
-                }
-            }
-        }
-        // Minimum-norm step: δ = −Jᵀ(JJᵀ)⁻¹F over the rows in use (identity padding elsewhere).
-        let mut gram = jacobian * jacobian.transpose();
-        for k in rows..6 {
-            gram[(k, k)] = 1.0;
-        }
-        let y = gram.cholesky()?.solve(&residual);
-        let step = -(jacobian.transpose() * y);
-        if !step.iter().all(|x| x.is_finite()) {
-            return None;
-        }
-        u += step;
-        if accepted(&u) {
-            return Some(u);
-        }
-    }
-    None
-}
-
-/// The Cholesky factor `L` (`A = LLᵀ`) of a symmetric matrix of at most 6×6, given by its lower
-/// triangle, written out for these sizes: the Newton step factors two small matrices per
-/// iteration, and generic decompositions spend most of a step's time on loop control. The full
-/// 6×6 case has constant bounds throughout, so it unrolls.
-struct Cholesky6 {
-    /// Row-major lower triangle, with the reciprocals of its diagonal on the diagonal (the
-    /// solves multiply instead of dividing).
-    l: [[f64; 6]; 6],
-}
-
-impl Cholesky6 {
-    /// `None` unless the 6×6 matrix (lower triangle `a[i][j]`, `j ≤ i`) is positive definite.
-    #[inline]
-    fn factor(a: &[[f64; 6]; 6]) -> Option<Cholesky6> {
-        let mut l = [[0.0; 6]; 6];
-        for j in 0..6 {
-            let mut d = a[j][j];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0) {
-                return None;
-            }
-            let inv = 1.0 / d.sqrt();
-            l[j][j] = inv;
-            for i in j + 1..6 {
-                let mut s = a[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
-            }
-        }
-        Some(Cholesky6 { l })
-    }
-
-    /// As [`Cholesky6::factor`], for the leading `n × n` block.
-    #[inline]
-    fn factor_leading(a: &[[f64; 6]; 6], n: usize) -> Option<Cholesky6> {
-        let mut l = [[0.0; 6]; 6];
-        for j in 0..n {
-            let mut d = a[j][j];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0) {
-                return None;
-            }
-            let inv = 1.0 / d.sqrt();
-            l[j][j] = inv;
-            for i in j + 1..n {
-                let mut s = a[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
-            }
-        }
-        Some(Cholesky6 { l })
-    }
-
-    /// `b ← L⁻¹ b`.
-    #[inline]
-    fn forward(&self, b: &mut [f64; 6]) {
-        let l = &self.l;
-        for i in 0..6 {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[i][k] * b[k];
-            }
-            b[i] = s * l[i][i];
-        }
-    }
-
-    /// `b ← L⁻ᵀ b`.
-    #[inline]
-    fn backward(&self, b: &mut [f64; 6]) {
-        let l = &self.l;
-        for i in (0..6).rev() {
-            let mut s = b[i];
-            for k in i + 1..6 {
-                s -= l[k][i] * b[k];
-            }
-            b[i] = s * l[i][i];
-        }
-    }
-
-    /// `b ← A⁻¹ b` on the first `n` entries, for a factor of the leading `n × n` block.
-    #[inline]
-    fn solve_leading(&self, b: &mut [f64; 6], n: usize) {
-        let l = &self.l;
-        for i in 0..n {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= l[i][k] * b[k];
-            }
-            b[i] = s * l[i][i];
-        }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for k in i + 1..n {
-                s -= l[k][i] * b[k];
-            }
-            b[i] = s * l[i][i];
-        }
-    }
-}
-
 #[cfg(test)]
-mod cholesky_tests {
+mod tests {
     use super::*;
-
-    fn lower(a: &Matrix6<f64>) -> [[f64; 6]; 6] {
-        std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]))
-    }
-
-    #[test]
-    fn the_written_out_cholesky_solves_like_nalgebras() {
-        let m = Matrix6::from_fn(|r, c| {
-            ((r * 7 + c * 3) % 5) as f64 - 2.0 + if r == c { 9.0 } else { 0.0 }
-        });
-        let a = m * m.transpose();
-        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -1.0, 0.25);
-        let mut x: [f64; 6] = b.into();
-        let l = Cholesky6::factor(&lower(&a)).unwrap();
-        l.forward(&mut x);
-        l.backward(&mut x);
-        let reference = a.cholesky().unwrap().solve(&b);
-        for k in 0..6 {
-            assert!((x[k] - reference[k]).abs() <= 1e-12 * reference.amax());
-        }
-        // A leading block, as the Schur complement of fewer multipliers uses it.
-        let block = a.fixed_view::<3, 3>(0, 0).into_owned();
-        let mut y = [1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
-        Cholesky6::factor_leading(&lower(&a), 3)
-            .unwrap()
-            .solve_leading(&mut y, 3);
-        let reference = block
-            .cholesky()
-            .unwrap()
-            .solve(&nalgebra::Vector3::new(1.0, 2.0, 3.0));
-        for k in 0..3 {
-            assert!((y[k] - reference[k]).abs() <= 1e-12 * reference.amax());
-        }
-        // Not positive definite: refused, as nalgebra refuses it.
-        let mut bad = a;
-        bad[(2, 2)] = -1.0;
-        assert!(Cholesky6::factor(&lower(&bad)).is_none());
-        assert!(Cholesky6::factor_leading(&lower(&bad), 3).is_none());
-    }
 
     /// The Schur-complement step solves the full saddle-point system `[A G; Gᵀ 0]`, with `A`
     /// singular along a direction (as homogeneity makes it), for every number of groups.

@@ -40,14 +40,12 @@ pub use build::{build, build_observed};
 pub use query::{Certified, Location, QueryWorkspace};
 pub use store::StoreError;
 
+use crate::engine::{self, EngineSettings, Start, Workspace, newton};
 use crate::hull::{Hull, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::random::unit_wrench;
-use crate::ray_shooting::engine::{self, Start, Workspace};
-use crate::ray_shooting::newton;
-use crate::ray_shooting::{RayShootingSettings, write_report};
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -715,7 +713,7 @@ pub struct QueryCounters {
 
 /// Scratch of the refinement, sized for one grasp.
 struct Refinement {
-    settings: RayShootingSettings,
+    settings: EngineSettings,
     engine: Workspace,
     /// A leaf's vertices, their forces and its inverse, for [`Start::Factored`].
     cols: nalgebra::Matrix6<f64>,
@@ -746,8 +744,8 @@ impl HierarchyPrepared {
         let m = hierarchy.wrench_set().contact_count();
         // The engine polishes (warm, from the facet) only below `newton_below`: above it, the
         // few pivots to the tolerance cost less than Newton steps.
-        let defaults = RayShootingSettings::default();
-        let refine = RayShootingSettings {
+        let defaults = EngineSettings::default();
+        let refine = EngineSettings {
             tolerance: settings.tolerance,
             max_iterations: settings.max_iterations,
             newton_warm: true,
@@ -758,7 +756,12 @@ impl HierarchyPrepared {
             },
             ..defaults
         };
-        refine.validate()?;
+        refine.validate().map_err(|e| match e {
+            SolverError::InvalidSettings(m) => {
+                SolverError::InvalidSettings(format!("hierarchy refinement {m}"))
+            }
+            e => e,
+        })?;
         Ok(HierarchyPrepared {
             workspace: QueryWorkspace::new(m),
             refinement: Refinement {
@@ -852,7 +855,7 @@ impl HierarchyPrepared {
                 &mut self.refinement.engine,
                 &mut (),
             )?;
-            write_report(set, &report, self.refinement.engine.forces(), out);
+            report.write_into(set, self.refinement.engine.forces(), out);
             out.set_time(start.elapsed());
             return Ok(());
         };
@@ -899,7 +902,7 @@ impl HierarchyPrepared {
         } else {
             self.counters.pivots += 1;
         }
-        write_report(set, &report, self.refinement.engine.forces(), out);
+        report.write_into(set, self.refinement.engine.forces(), out);
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
         {

@@ -1,0 +1,156 @@
+//! A Cholesky factorization written out for symmetric matrices of at most 6×6, the sizes of the
+//! Newton polish's KKT system (see [`Cholesky6`]).
+
+/// The Cholesky factor `L` (`A = LLᵀ`) of a symmetric matrix of at most 6×6, given by its lower
+/// triangle, written out for these sizes: the Newton step factors two small matrices per
+/// iteration, and generic decompositions spend most of a step's time on loop control. The full
+/// 6×6 case has constant bounds throughout, so it unrolls.
+pub(crate) struct Cholesky6 {
+    /// Row-major lower triangle, with the reciprocals of its diagonal on the diagonal (the
+    /// solves multiply instead of dividing).
+    l: [[f64; 6]; 6],
+}
+
+impl Cholesky6 {
+    /// `None` unless the 6×6 matrix (lower triangle `a[i][j]`, `j ≤ i`) is positive definite.
+    #[inline]
+    pub(crate) fn factor(a: &[[f64; 6]; 6]) -> Option<Cholesky6> {
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let inv = 1.0 / d.sqrt();
+            l[j][j] = inv;
+            for i in j + 1..6 {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        Some(Cholesky6 { l })
+    }
+
+    /// As [`Cholesky6::factor`], for the leading `n × n` block.
+    #[inline]
+    pub(crate) fn factor_leading(a: &[[f64; 6]; 6], n: usize) -> Option<Cholesky6> {
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..n {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let inv = 1.0 / d.sqrt();
+            l[j][j] = inv;
+            for i in j + 1..n {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        Some(Cholesky6 { l })
+    }
+
+    /// `b ← L⁻¹ b`.
+    #[inline]
+    pub(crate) fn forward(&self, b: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in 0..6 {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+    }
+
+    /// `b ← L⁻ᵀ b`.
+    #[inline]
+    pub(crate) fn backward(&self, b: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in (0..6).rev() {
+            let mut s = b[i];
+            for k in i + 1..6 {
+                s -= l[k][i] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+    }
+
+    /// `b ← A⁻¹ b` on the first `n` entries, for a factor of the leading `n × n` block.
+    #[inline]
+    pub(crate) fn solve_leading(&self, b: &mut [f64; 6], n: usize) {
+        let l = &self.l;
+        for i in 0..n {
+            let mut s = b[i];
+            for k in 0..i {
+                s -= l[i][k] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for k in i + 1..n {
+                s -= l[k][i] * b[k];
+            }
+            b[i] = s * l[i][i];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Matrix6, Vector6};
+
+    use super::*;
+
+    fn lower(a: &Matrix6<f64>) -> [[f64; 6]; 6] {
+        std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)]))
+    }
+
+    #[test]
+    fn the_written_out_cholesky_solves_like_nalgebras() {
+        let m = Matrix6::from_fn(|r, c| {
+            ((r * 7 + c * 3) % 5) as f64 - 2.0 + if r == c { 9.0 } else { 0.0 }
+        });
+        let a = m * m.transpose();
+        let b = Vector6::new(1.0, -2.0, 0.5, 3.0, -1.0, 0.25);
+        let mut x: [f64; 6] = b.into();
+        let l = Cholesky6::factor(&lower(&a)).unwrap();
+        l.forward(&mut x);
+        l.backward(&mut x);
+        let reference = a.cholesky().unwrap().solve(&b);
+        for k in 0..6 {
+            assert!((x[k] - reference[k]).abs() <= 1e-12 * reference.amax());
+        }
+        // A leading block, as the Schur complement of fewer multipliers uses it.
+        let block = a.fixed_view::<3, 3>(0, 0).into_owned();
+        let mut y = [1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
+        Cholesky6::factor_leading(&lower(&a), 3)
+            .unwrap()
+            .solve_leading(&mut y, 3);
+        let reference = block
+            .cholesky()
+            .unwrap()
+            .solve(&nalgebra::Vector3::new(1.0, 2.0, 3.0));
+        for k in 0..3 {
+            assert!((y[k] - reference[k]).abs() <= 1e-12 * reference.amax());
+        }
+        // Not positive definite: refused, as nalgebra refuses it.
+        let mut bad = a;
+        bad[(2, 2)] = -1.0;
+        assert!(Cholesky6::factor(&lower(&bad)).is_none());
+        assert!(Cholesky6::factor_leading(&lower(&bad), 3).is_none());
+    }
+}
