@@ -49,6 +49,7 @@ pub mod polytope;
 pub mod random;
 pub mod ray_shooting;
 pub mod registry;
+pub mod sampling;
 pub mod socp;
 pub mod solution;
 pub mod solver;

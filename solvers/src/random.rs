@@ -20,6 +20,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::closure::force_closure;
 use crate::model::{Contact, Grasp, Wrench};
+use crate::sampling::uniform;
+pub use crate::sampling::{unit_vector3, unit_wrench};
 
 /// The object surface contacts are placed on (centred at the origin).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -304,17 +306,6 @@ impl GraspSampler {
     }
 }
 
-/// A direction uniform on the unit sphere of R⁶ (Gaussian components, normalized).
-pub fn unit_wrench<R: Rng + ?Sized>(rng: &mut R) -> Wrench {
-    loop {
-        let w = Wrench::from_fn(|_, _| gaussian(rng));
-        let n = w.norm();
-        if n > 1e-12 {
-            return w / n;
-        }
-    }
-}
-
 /// `count` required wrenches whose scaled form is uniform on the unit sphere of the grasp's
 /// scaled wrench space (docs/method.md §9), returned in grasp units.
 pub fn wrench_directions<R: Rng + ?Sized>(grasp: &Grasp, count: usize, rng: &mut R) -> Vec<Wrench> {
@@ -322,25 +313,6 @@ pub fn wrench_directions<R: Rng + ?Sized>(grasp: &Grasp, count: usize, rng: &mut
     (0..count)
         .map(|_| frame.to_grasp_units(&unit_wrench(rng)))
         .collect()
-}
-
-fn uniform<R: Rng + ?Sized>(rng: &mut R, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
-}
-
-fn gaussian<R: Rng + ?Sized>(rng: &mut R) -> f64 {
-    // Box–Muller; 1 − U keeps the logarithm's argument in (0, 1].
-    let u1 = 1.0 - rng.random::<f64>();
-    let u2 = rng.random::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * PI * u2).cos()
-}
-
-/// A direction uniform on the unit sphere of R³.
-pub fn unit_vector3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
-    let z = uniform(rng, -1.0, 1.0);
-    let phi = uniform(rng, 0.0, 2.0 * PI);
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
 #[cfg(test)]

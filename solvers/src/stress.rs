@@ -39,7 +39,7 @@ use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::model::{Contact, Grasp, Wrench};
-use crate::random::unit_wrench;
+use crate::sampling::{uniform, unit_vector3, unit_wrench};
 
 /// A labelled kind of ill-conditioned grasp (see the module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -362,19 +362,8 @@ fn random_rotation<R: Rng + ?Sized>(rng: &mut R) -> Rotation3<f64> {
     Rotation3::from_axis_angle(&axis, uniform(rng, 0.0, 2.0 * PI))
 }
 
-fn uniform<R: Rng + ?Sized>(rng: &mut R, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
-}
-
 fn log_uniform<R: Rng + ?Sized>(rng: &mut R, lo: f64, hi: f64) -> f64 {
     (uniform(rng, lo.ln(), hi.ln())).exp()
-}
-
-fn unit_vector3<R: Rng + ?Sized>(rng: &mut R) -> Vector3<f64> {
-    let z = uniform(rng, -1.0, 1.0);
-    let phi = uniform(rng, 0.0, 2.0 * PI);
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    Vector3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
 #[cfg(test)]

@@ -24,7 +24,8 @@
 use std::path::{Path, PathBuf};
 
 use grasp_solvers::Wrench;
-use grasp_solvers::random::{GraspSampler, Shape, unit_vector3, unit_wrench};
+use grasp_solvers::random::{GraspSampler, Shape};
+use grasp_solvers::sampling::{uniform, unit_vector3, unit_wrench};
 use nalgebra::Vector3;
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -227,11 +228,6 @@ impl GeneratorSettings {
         }
         self.queries.validate().map_err(|e| format!("queries.{e}"))
     }
-}
-
-/// Uniform in [lo, hi].
-fn uniform<R: Rng + ?Sized>(rng: &mut R, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * rng.random::<f64>()
 }
 
 fn range(name: &str, r: [f64; 2]) -> Result<(), String> {

@@ -31,8 +31,8 @@ use crate::closure::force_closure;
 use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
-use crate::random::unit_wrench;
 use crate::ray_shooting::{RayShooting, RayShootingSettings};
+use crate::sampling::unit_wrench;
 use crate::solution::{SolverError, Status};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 

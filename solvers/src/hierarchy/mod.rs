@@ -45,7 +45,7 @@ use crate::hull::{Hull, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
-use crate::random::unit_wrench;
+use crate::sampling::unit_wrench;
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 

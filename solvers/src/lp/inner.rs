@@ -380,7 +380,7 @@ mod tests {
     use super::*;
     use crate::model::Contact;
     use crate::oracle::SupportOracle;
-    use crate::random::unit_wrench;
+    use crate::sampling::unit_wrench;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
