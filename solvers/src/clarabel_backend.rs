@@ -32,7 +32,7 @@ use crate::model::{Magnitude, Wrench};
 use crate::oracle::{DualBound, WrenchSet};
 use crate::solution::{Solution, SolverError, Status, check_wrench};
 use crate::solver::PreparedGrasp;
-use crate::verify::cone_violation;
+use crate::verify::verify_scaled;
 
 /// How much looser than clarabel's tolerance a `solved` answer of a clarabel-backed solver is
 /// certified (see [`crate::socp`] for the derivation).
@@ -477,16 +477,12 @@ impl Accuracy {
             Some(lo) if sigma.max(lo) > 0.0 => (sigma - lo).abs() / sigma.max(lo),
             _ => f64::INFINITY,
         };
-        let worst = set
-            .contacts()
-            .iter()
-            .zip(forces)
-            .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
-            .fold(0.0, f64::max);
+        // `unit` has norm 1, so the check's relative residual is the absolute one.
+        let check = verify_scaled(set, unit, forces);
         Accuracy {
             gap,
-            residual: (set.resultant(forces) - unit).norm(),
-            cone_violation: if sigma > 0.0 { worst / sigma } else { worst },
+            residual: check.residual,
+            cone_violation: check.cone_violation,
         }
     }
 

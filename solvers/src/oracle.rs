@@ -666,7 +666,7 @@ impl SupportOracle for WrenchSet {
         self.contacts
             .iter()
             .zip(forces)
-            .map(|(c, f)| crate::verify::cone_violation(c.mu, c.mu_spin, f))
+            .map(|(c, f)| c.cone_violation(f))
             .fold(0.0, f64::max)
     }
 
@@ -805,6 +805,35 @@ impl DualBound {
             && self.support >= 0.0
             && self.support <= Self::INFEASIBILITY_GAUGE * self.pairing / self.wrench_norm
     }
+}
+
+impl ScaledContact {
+    /// How far scaled forces `f = [f1, f2, f3, g4]` are outside this contact's friction cone, in
+    /// normal-force units: `max(0, −f1, q − f1)` with `q = sqrt((f2² + f3²)/μ² + g4²/μ_s²)`,
+    /// where a component the contact cannot transmit (tangential force without friction, spin
+    /// on a hard finger) counts in full instead of being divided by zero.
+    pub fn cone_violation(&self, f: &[f64; 4]) -> f64 {
+        cone_violation(self.mu, self.mu_spin, f)
+    }
+}
+
+/// [`ScaledContact::cone_violation`] from the coefficients alone (scaled `mu_spin`).
+pub(crate) fn cone_violation(mu: f64, mu_spin: f64, f: &[f64; 4]) -> f64 {
+    let tangential = f[1].hypot(f[2]);
+    let mut forbidden = 0.0;
+    let mut q2 = 0.0;
+    if mu > 0.0 {
+        q2 += (tangential / mu).powi(2);
+    } else {
+        forbidden += tangential;
+    }
+    if mu_spin > 0.0 {
+        q2 += (f[3] / mu_spin).powi(2);
+    } else {
+        forbidden += f[3].abs();
+    }
+    let excess = q2.sqrt() - f[0];
+    forbidden + excess.max(-f[0]).max(0.0)
 }
 
 #[cfg(test)]

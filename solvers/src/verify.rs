@@ -15,7 +15,7 @@
 use serde::Serialize;
 
 use crate::model::{ContactForce, Wrench};
-use crate::oracle::WrenchSet;
+use crate::oracle::{SupportOracle, WrenchSet};
 
 /// What [`verify`] recomputed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -47,17 +47,24 @@ pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Veri
         };
     }
     let scaled = set.to_scaled_forces(forces);
-    let d = set.scale_wrench(wrench);
-    let r = (set.resultant(&scaled) - d).norm();
+    verify_scaled(set, &set.scale_wrench(wrench), &scaled)
+}
+
+/// The scaled answer check, the one every solver's certification goes through (the engine's,
+/// the hierarchy's, the clarabel backend's, and [`verify`] itself): for scaled per-contact
+/// `forces` and the scaled wrench `d`, the residual `‖Σ_i G_i f_i − d‖ / ‖d‖` (absolute when
+/// `d = 0`), the worst cone violation relative to σ (absolute when σ = 0) and σ, all recomputed
+/// through `oracle`. The caller passes as many forces as the oracle has contacts.
+pub fn verify_scaled<O: SupportOracle + ?Sized>(
+    oracle: &O,
+    d: &Wrench,
+    forces: &[[f64; 4]],
+) -> Verification {
+    let r = (oracle.resultant(forces) - d).norm();
     let dn = d.norm();
     let residual = if dn > 0.0 { r / dn } else { r };
-    let sigma = set.sigma(&scaled);
-    let worst = set
-        .contacts()
-        .iter()
-        .zip(&scaled)
-        .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
-        .fold(0.0, f64::max);
+    let sigma = oracle.sigma(forces);
+    let worst = oracle.cone_violation(forces);
     let cone_violation = if sigma > 0.0 { worst / sigma } else { worst };
     Verification {
         residual,
@@ -66,28 +73,9 @@ pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Veri
     }
 }
 
-/// Violation of one friction cone in normal-force units (scaled spin `f[3]`, scaled `mu_spin`).
-pub(crate) fn cone_violation(mu: f64, mu_spin: f64, f: &[f64; 4]) -> f64 {
-    let tangential = f[1].hypot(f[2]);
-    let mut forbidden = 0.0;
-    let mut q2 = 0.0;
-    if mu > 0.0 {
-        q2 += (tangential / mu).powi(2);
-    } else {
-        forbidden += tangential;
-    }
-    if mu_spin > 0.0 {
-        q2 += (f[3] / mu_spin).powi(2);
-    } else {
-        forbidden += f[3].abs();
-    }
-    let excess = q2.sqrt() - f[0];
-    forbidden + excess.max(-f[0]).max(0.0)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::oracle::cone_violation;
 
     #[test]
     fn violation_of_each_kind_of_contact() {

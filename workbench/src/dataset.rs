@@ -16,10 +16,9 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
+use grasp_solvers::random::{GraspSampler, Shape};
 use grasp_solvers::{Grasp, Wrench};
 use serde::{Deserialize, Serialize};
-
-use crate::generate::GeneratorSettings;
 
 /// The `format` field every dataset file starts with.
 pub const FORMAT: &str = "graspbench-dataset";
@@ -298,6 +297,211 @@ impl Dataset {
     pub fn save(&self, path: &Path) -> Result<(), String> {
         std::fs::write(path, self.to_json())
             .map_err(|e| format!("cannot write dataset {}: {e}", path.display()))
+    }
+}
+
+/// Everything a dataset is generated from (stored in the dataset as `generator`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GeneratorSettings {
+    /// Seed of every draw.
+    pub seed: u64,
+    /// A random grasp family; exactly one of `family` and `grasp_files` is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<Family>,
+    /// Grasp files (paths relative to where `graspbench` runs, normally the repository root),
+    /// used instead of a family.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub grasp_files: Vec<String>,
+    /// The queries of every grasp.
+    #[serde(default)]
+    pub queries: QuerySettings,
+}
+
+/// A family of random force-closure grasps.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Family {
+    /// The object surface.
+    pub shape: Shape,
+    /// Contact counts `[lo, hi]`, inclusive: `count` grasps for each.
+    pub contacts: [usize; 2],
+    /// Grasps per contact count.
+    pub count: usize,
+    /// Range of the tangential friction coefficient μ.
+    pub mu: [f64; 2],
+    /// Range of the torsional friction coefficient μ_s (a length in the shape's unit).
+    pub mu_spin: [f64; 2],
+    /// Probability that a contact is a hard finger (μ_s = 0).
+    pub hard_fraction: f64,
+    /// Probability that a contact is frictionless (μ = μ_s = 0).
+    pub frictionless_fraction: f64,
+    /// Largest tilt of a normal from the surface normal (radians).
+    pub normal_noise: f64,
+    /// Smallest closure margin accepted.
+    pub min_margin: f64,
+    /// Draws tried per grasp before giving up.
+    pub max_draws: usize,
+}
+
+impl Default for Family {
+    fn default() -> Self {
+        let s = GraspSampler::default();
+        Family {
+            shape: s.shape,
+            contacts: [s.contacts, s.contacts],
+            count: 10,
+            mu: s.mu,
+            mu_spin: s.mu_spin,
+            hard_fraction: s.hard_fraction,
+            frictionless_fraction: s.frictionless_fraction,
+            normal_noise: s.normal_noise,
+            min_margin: s.min_margin,
+            max_draws: s.max_draws,
+        }
+    }
+}
+
+/// How many queries of each kind, and their parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct QuerySettings {
+    /// Uniform random directions per grasp.
+    pub directions: usize,
+    /// Task wrenches per grasp.
+    pub tasks: usize,
+    /// Range of the held mass (kg).
+    pub mass: [f64; 2],
+    /// Gravitational acceleration (m/s², so forces are in N).
+    pub gravity: f64,
+    /// Radius of the ball about the object origin the centre of mass is drawn in (length unit).
+    pub com_offset: f64,
+    /// Bound of the disturbance force (N).
+    pub disturbance_force: f64,
+    /// Bound of the disturbance torque (N × the grasp's length unit).
+    pub disturbance_torque: f64,
+    /// Trajectories per grasp.
+    pub trajectories: usize,
+    /// Wrenches per trajectory.
+    pub trajectory_length: usize,
+    /// Step of the walk on the unit sphere of scaled wrench space.
+    pub trajectory_step: f64,
+}
+
+impl Default for QuerySettings {
+    fn default() -> Self {
+        QuerySettings {
+            directions: 50,
+            tasks: 0,
+            mass: [0.1, 1.0],
+            gravity: 9.81,
+            com_offset: 0.0,
+            disturbance_force: 1.0,
+            disturbance_torque: 0.05,
+            trajectories: 0,
+            trajectory_length: 100,
+            trajectory_step: 0.01,
+        }
+    }
+}
+
+impl Family {
+    /// Checks the ranges; errors start with the field name. What a family shares with
+    /// [`GraspSampler`] is checked by it.
+    pub fn validate(&self) -> Result<(), String> {
+        let [lo, hi] = self.contacts;
+        if lo == 0 || lo > hi || hi > 64 {
+            return Err(format!(
+                "contacts: range [{lo}, {hi}] must be 1 ≤ lo ≤ hi ≤ 64"
+            ));
+        }
+        if self.count == 0 {
+            return Err("count: must be at least 1".into());
+        }
+        self.sampler(lo).validate()?;
+        if self.hard_fraction + self.frictionless_fraction > 1.0 {
+            return Err(format!(
+                "hard_fraction: hard_fraction + frictionless_fraction must be ≤ 1, got {}",
+                self.hard_fraction + self.frictionless_fraction
+            ));
+        }
+        Ok(())
+    }
+
+    /// The grasp sampler of this family for one contact count.
+    pub(crate) fn sampler(&self, contacts: usize) -> GraspSampler {
+        GraspSampler {
+            shape: self.shape,
+            contacts,
+            mu: self.mu,
+            mu_spin: self.mu_spin,
+            hard_fraction: self.hard_fraction,
+            frictionless_fraction: self.frictionless_fraction,
+            normal_noise: self.normal_noise,
+            min_margin: self.min_margin,
+            max_draws: self.max_draws,
+        }
+    }
+}
+
+impl QuerySettings {
+    /// Checks the ranges; errors start with the field name.
+    pub fn validate(&self) -> Result<(), String> {
+        range("mass", self.mass)?;
+        for (name, x) in [
+            ("gravity", self.gravity),
+            ("com_offset", self.com_offset),
+            ("disturbance_force", self.disturbance_force),
+            ("disturbance_torque", self.disturbance_torque),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(format!("{name}: must be ≥ 0 and finite, got {x}"));
+            }
+        }
+        if self.tasks > 0 && self.mass[1] * self.gravity == 0.0 && self.disturbance_force == 0.0 {
+            return Err(
+                "tasks: with zero mass, gravity and disturbance force every task wrench is a pure torque or zero"
+                    .into(),
+            );
+        }
+        if self.trajectories > 0 && self.trajectory_length == 0 {
+            return Err("trajectory_length: must be at least 1".into());
+        }
+        if !(self.trajectory_step > 0.0 && self.trajectory_step <= 2.0) {
+            return Err(format!(
+                "trajectory_step: must be in (0, 2], got {}",
+                self.trajectory_step
+            ));
+        }
+        if self.directions + self.tasks + self.trajectories == 0 {
+            return Err(
+                "directions: every grasp needs queries (directions, tasks or trajectories)".into(),
+            );
+        }
+        Ok(())
+    }
+}
+
+impl GeneratorSettings {
+    /// Checks the settings; errors start with the field path (`family.mu: …`).
+    pub fn validate(&self) -> Result<(), String> {
+        match (&self.family, self.grasp_files.is_empty()) {
+            (Some(f), true) => f.validate().map_err(|e| format!("family.{e}"))?,
+            (None, false) => {}
+            (Some(_), false) => {
+                return Err("family: give either family or grasp_files, not both".into());
+            }
+            (None, true) => return Err("family: give a family or grasp_files".into()),
+        }
+        self.queries.validate().map_err(|e| format!("queries.{e}"))
+    }
+}
+
+fn range(name: &str, r: [f64; 2]) -> Result<(), String> {
+    if r[0].is_finite() && r[1].is_finite() && 0.0 <= r[0] && r[0] <= r[1] {
+        Ok(())
+    } else {
+        Err(format!("{name}: range {r:?} must be 0 ≤ lo ≤ hi"))
     }
 }
 

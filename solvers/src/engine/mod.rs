@@ -56,6 +56,7 @@ use nalgebra::{Matrix6, Vector6};
 use crate::model::Wrench;
 use crate::oracle::{DualBound, SupportOracle, SupportPoint, WrenchSet};
 use crate::solution::{Solution, SolverError, Status};
+use crate::verify::verify_scaled;
 use basis::check_point;
 use newton::ContactRole;
 
@@ -683,10 +684,8 @@ impl Workspace {
     /// Whether the answer's forces balance `d` to [`ANSWER_RESIDUAL`] and lie in the cones to
     /// [`ANSWER_CONE`] (relative to their σ), recomputed through the oracle from the forces alone.
     fn answer_is_balanced<O: SupportOracle + ?Sized>(&self, oracle: &O, d: &Wrench) -> bool {
-        let forces = self.forces();
-        let residual = (oracle.resultant(forces) - d).norm();
-        residual <= ANSWER_RESIDUAL * d.norm()
-            && oracle.cone_violation(forces) <= ANSWER_CONE * oracle.sigma(forces)
+        let check = verify_scaled(oracle, d, self.forces());
+        check.residual <= ANSWER_RESIDUAL && check.cone_violation <= ANSWER_CONE
     }
 
     /// Whether the basis' answer certifies the gap, judged on what will be reported: σ of the

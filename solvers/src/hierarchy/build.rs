@@ -10,7 +10,8 @@
 //! ```
 //!
 //! The initial polytope is the cross-polytope of the points where the twelve axis rays leave `W`
-//! (found by certified ray shooting; forces of σ = 1 come with them) rather than a single simplex:
+//! (twelve engine shots, [`crate::closure::axis_shots`], that decide force closure on the way;
+//! forces of σ = 1 come with them) rather than a single simplex:
 //! it holds the origin strictly inside exactly when the grasp is force closure (docs/method.md §2),
 //! its 64 facets are diagonal and well conditioned, and it respects the symmetry of symmetric grasps.
 //! A grasp that is not force closure is refused with the certificate of [`crate::closure`].
@@ -27,14 +28,12 @@ use std::time::Instant;
 use nalgebra::Matrix6;
 
 use super::{BuildReport, BuildStop, Hierarchy, HierarchySettings, TraceRow};
-use crate::closure::force_closure;
+use crate::closure::{AxisShots, axis_shots};
 use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
-use crate::ray_shooting::{RayShooting, RayShootingSettings};
 use crate::sampling::unit_wrench;
-use crate::solution::{SolverError, Status};
-use crate::solver::{ForceDistributor, PreparedGrasp};
+use crate::solution::SolverError;
 
 /// A facet in the build's queue, ordered by its certified gap.
 #[derive(Clone, Copy, PartialEq)]
@@ -128,51 +127,28 @@ impl Probes {
     }
 }
 
-/// A point of `W` on an axis with its per-contact forces.
-type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
+/// Certified gap of the twelve axis points.
+const AXIS_TOLERANCE: f64 = 1e-9;
 
-/// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W`, with forces of
-/// σ = 1: axis k's positive point first.
-fn axis_points(set: &WrenchSet) -> Result<Vec<AxisPoint>, SolverError> {
-    let grasp = set.grasp();
-    let frame = *grasp.frame();
-    let mut solver = RayShooting::new(RayShootingSettings {
-        tolerance: 1e-9,
-        ..Default::default()
-    })
-    .prepare(grasp, set.magnitude())?;
-    let mut out = Vec::with_capacity(12);
-    for k in 0..12 {
-        let mut e = Wrench::zeros();
-        e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
-        let sol = solver.solve(&frame.to_grasp_units(&e))?;
-        let sigma = match (sol.status, sol.upper_bound) {
-            (Status::Infeasible, _) => {
-                return Err(SolverError::NotForceClosure {
-                    certificate: sol.certificate,
-                });
-            }
-            (_, Some(sigma)) if sigma > 0.0 && sigma.is_finite() && !sol.contacts.is_empty() => {
-                sigma
-            }
-            _ => {
-                return Err(SolverError::Backend(format!(
-                    "hierarchy: ray shooting along axis {} ended {} without forces",
-                    k / 2,
-                    sol.status
-                )));
-            }
-        };
-        let mut point = [0.0; 6];
-        point[k / 2] = e[k / 2] / sigma;
-        let forces = set
-            .to_scaled_forces(&sol.contacts)
-            .into_iter()
-            .map(|f| f.map(|x| x / sigma))
-            .collect();
-        out.push((point, forces));
+/// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W` (axis k's positive
+/// point first) and their forces of σ = 1, `m` per point, from [`axis_shots`], which decides force
+/// closure on the way: a grasp that is not is refused with its certificate (grasp units).
+fn axis_points(set: &WrenchSet) -> Result<([[f64; 6]; 12], Vec<[f64; 4]>), SolverError> {
+    match axis_shots(set, AXIS_TOLERANCE)? {
+        AxisShots::Closure { sigma, forces } => {
+            let points = std::array::from_fn(|j| {
+                let mut point = [0.0; 6];
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                point[j / 2] = sign / sigma[j];
+                point
+            });
+            Ok((points, forces))
+        }
+        AxisShots::NotClosure { certificate } => Err(SolverError::NotForceClosure {
+            certificate: certificate
+                .map(|u| set.grasp().frame().direction_to_grasp_units(&u).into()),
+        }),
     }
-    Ok(out)
 }
 
 /// Builds the hierarchy of `grasp` under `magnitude` (see the module docs).
@@ -195,23 +171,16 @@ pub fn build_observed(
     settings.validate()?;
     let epsilon = settings.epsilon_for(magnitude);
     let start = Instant::now();
-    let closure = force_closure(grasp)?;
-    if !closure.force_closure {
-        return Err(SolverError::NotForceClosure {
-            certificate: closure.certificate.map(Into::into),
-        });
-    }
     let set = WrenchSet::new(grasp, magnitude);
     let m = set.contact_count();
-    let axes = axis_points(&set)?;
+    let (axes, mut forces) = axis_points(&set)?;
     let tolerances = HullTolerances::default();
     let mut hull = Hull::cross_polytope(
-        std::array::from_fn(|k| axes[2 * k].0),
-        std::array::from_fn(|k| axes[2 * k + 1].0),
+        std::array::from_fn(|k| axes[2 * k]),
+        std::array::from_fn(|k| axes[2 * k + 1]),
         tolerances,
     )
     .map_err(|v| SolverError::Backend(format!("hierarchy: initial polytope: {v}")))?;
-    let mut forces: Vec<[f64; 4]> = axes.iter().flat_map(|(_, f)| f.iter().copied()).collect();
     observe(&hull);
 
     let mut support = SupportPoint::new(m);

@@ -17,12 +17,12 @@
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
 
-use nalgebra::Vector4;
+use crate::model::Wrench;
 
 use super::{Hierarchy, Locator};
 use crate::hull::{NONE, dot};
 use crate::oracle::SupportOracle;
-use crate::verify::cone_violation;
+use crate::verify::verify_scaled;
 
 /// Weights down to `−WEIGHT · Σ|λ|` count as zero (they are clipped; the equilibrium check
 /// bounds what the clipping costs).
@@ -283,24 +283,9 @@ impl Hierarchy {
 
     /// σ of `forces` when they balance `d` to [`RESIDUAL`] inside every cone (to [`CONE`]).
     pub(super) fn checked_sigma(&self, d: &[f64; 6], forces: &[[f64; 4]]) -> Option<f64> {
-        let set = &self.set;
-        let mut resultant = nalgebra::Vector6::zeros();
-        for (c, f) in set.contacts().iter().zip(forces) {
-            resultant += c.map * Vector4::from(*f);
-        }
-        let dn = dot(d, d).sqrt();
-        let r = (resultant - nalgebra::Vector6::from(*d)).norm();
-        if !(r <= RESIDUAL * dn) {
-            return None;
-        }
-        let upper = set.sigma(forces);
-        let worst = set
-            .contacts()
-            .iter()
-            .zip(forces)
-            .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
-            .fold(0.0, f64::max);
-        (worst <= CONE * upper && upper > 0.0).then_some(upper)
+        let check = verify_scaled(&self.set, &Wrench::from(*d), forces);
+        (check.residual <= RESIDUAL && check.cone_violation <= CONE && check.sigma > 0.0)
+            .then_some(check.sigma)
     }
 
     /// Certifies the answer of a located leaf for `d` (scaled): forces `Σ λ_j f^(j)` from the
