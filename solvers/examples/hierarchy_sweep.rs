@@ -133,11 +133,11 @@ fn main() {
                 })
                 .collect();
             let _ = set;
-            for (k, from_last) in [false, true].into_iter().enumerate() {
+            for (k, warm_start) in [false, true].into_iter().enumerate() {
                 let mut p = HierarchyPrepared::new(
                     h.clone(),
                     HierarchySettings {
-                        from_last,
+                        warm_start,
                         ..own(None, Locator::Walk)
                     },
                 )

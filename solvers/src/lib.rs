@@ -8,16 +8,30 @@
 //! wrench to the boundary of the grasp wrench set `W`; everything here is built on `W`'s
 //! closed-form support function ([`oracle`]).
 //!
+//! * [`hierarchy`] — the paper's method: a polytope hierarchy inside `W`, built offline
+//!   (saved with [`hierarchy::store`]), queried online by locating the facet the ray crosses,
+//!   certified at query time and refined through the engine.
+//! * [`engine`] — the ray-shooting engine every iterative method stands on: [`engine::shoot`],
+//!   a free function over any [`SupportOracle`] in scaled coordinates with a reusable
+//!   workspace, an explicit start, termination as data and an observer; its Newton polish and
+//!   infeasibility certificates.
+//! * [`ray_shooting`] — iterative ray shooting as a method (the engine in grasp units, cold or
+//!   warm-started, with certified bounds).
+//! * [`socp`] — the reference SOCP (clarabel).
+//! * [`lp`] — the linearized-cone LP baselines, inner (feasible) and outer (relaxation).
+//! * [`solver`] — the prepare-once / solve-many interface, in two tiers (`solve`, `solve_into`).
+//! * [`registry`] — every method by name, with its settings, traced and saved variants.
+//! * [`solution`] — the one report every solver writes: status, forces, bounds, counts, time.
 //! * [`model`] — contacts, friction cones, magnitudes, scaled wrench coordinates.
 //! * [`oracle`] — the support function of `W` and its support points with their forces.
-//! * [`mod@verify`] — recompute residual, cone violation and σ from any solver's forces.
-//! * [`solver`] — the prepare-once / solve-many interface, in two tiers (`solve`, `solve_into`).
-//! * [`registry`] — every method by name, with its settings.
-//! * [`closure`] — the certified force-closure test.
-//! * [`socp`] — the reference SOCP (clarabel).
-//! * [`ray_shooting`] — iterative ray shooting (column generation priced by the oracle), cold or
-//!   warm-started, with certified bounds.
-//! * [`lp`] — the linearized-cone LP baselines, inner (feasible) and outer (relaxation).
+//! * [`mod@verify`] — recompute residual, cone violation and σ from any solver's forces (the one
+//!   answer check every solver's certification goes through).
+//! * [`closure`] — the certified force-closure test and the twelve axis shots it shares with
+//!   the hierarchy's build.
+//! * [`hull`] — the incremental convex hull in R⁶ the hierarchy's build grows.
+//! * [`polytope`] — an explicit polytope as a support oracle (tests of the engine).
+//! * [`io`] — grasp files.
+//! * [`sampling`] — uniform numbers and directions on the spheres of R³ and R⁶.
 //! * [`random`] — seeded force-closure grasps and wrench directions.
 //! * [`stress`] — seeded ill-conditioned grasps (clustered, planar, collinear, …), closure or not.
 //!

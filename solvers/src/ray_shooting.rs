@@ -15,17 +15,16 @@
 //! it replaces the vertex whose removal keeps the ray crossing. `docs/method.md` §5 derives it, and
 //! §6 the Newton polish that finishes most solves.
 //!
-//! Two tiers, as in [`crate::solver`]:
+//! The method stands on [`crate::engine`], as every iterative method does:
 //!
 //! * [`RayShooting`] / [`RayShootingPrepared`]: the [`ForceDistributor`] / [`PreparedGrasp`]
 //!   interface in grasp units — cold solves, warm solves from a given [`Basis`] or from the last
 //!   answer, and the in-place `solve_into`, which allocates nothing once its output has room.
+//!   Its settings are flat; [`RayShootingSettings::engine`] gives the engine's part.
 //! * [`engine::shoot`]: the engine itself, a free function over any
 //!   [`SupportOracle`](crate::SupportOracle) in scaled coordinates, with a borrowed
-//!   [`engine::Workspace`], an explicit [`engine::Start`] and an [`engine::Observer`]; the
-//!   polytope hierarchy refines its answers with it, and it runs as well on an explicit
-//!   [`Polytope`](crate::polytope::Polytope). [`newton::polish`] is its second-order finisher,
-//!   callable from any dual direction and active structure.
+//!   [`engine::Workspace`], an explicit [`engine::Start`] and an
+//!   [`engine::Observer`]; the polytope hierarchy refines its answers with it too.
 //!
 //! Every answer is feasible and balances `d` up to rounding (non-negative combinations of support
 //! points' forces, or the polish's multiples of maximizers), checked through the oracle before

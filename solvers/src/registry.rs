@@ -8,11 +8,15 @@
 //! tests without any other change.
 
 use std::fmt;
+use std::path::Path;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use serde::{Deserialize, Deserializer};
 
-use crate::hierarchy::{HierarchyMethod, HierarchySettings};
+use crate::hierarchy::{
+    Hierarchy, HierarchyMethod, HierarchyPrepared, HierarchySettings, StoreError,
+};
 use crate::lp::{LpInner, LpOuter, LpSettings};
 use crate::model::{Grasp, Magnitude};
 use crate::ray_shooting::{RayShooting, RayShootingSettings};
@@ -224,7 +228,7 @@ impl SolverChoice {
             })),
             // The walk starts from the previous answer's facet.
             SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
-                from_last: true,
+                warm_start: true,
                 ..*s
             })),
             SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => None,
@@ -235,7 +239,7 @@ impl SolverChoice {
     pub fn is_warm_started(&self) -> bool {
         match self {
             SolverChoice::RayShooting(s) => s.warm_start,
-            SolverChoice::Hierarchy(s) => s.from_last,
+            SolverChoice::Hierarchy(s) => s.warm_start,
             SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => false,
         }
     }
@@ -248,8 +252,10 @@ impl SolverChoice {
                 trace: true,
                 ..*s
             })),
-            // Its `trace` setting records the build, not the queries' refinement.
-            SolverChoice::Hierarchy(_) => None,
+            SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
+                trace_queries: true,
+                ..*s
+            })),
             SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => None,
         }
     }
@@ -260,7 +266,7 @@ impl SolverChoice {
     pub fn preparation_traced(&self) -> Option<SolverChoice> {
         match self {
             SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
-                trace: true,
+                trace_build: true,
                 ..*s
             })),
             SolverChoice::Socp(_)
@@ -314,6 +320,48 @@ impl SolverChoice {
                 Box::new(HierarchyMethod::new(*s).prepare(grasp, magnitude)?)
             }
         })
+    }
+}
+
+/// Why a saved preparation could not be used ([`SolverChoice::prepare_saved`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SavedPreparationError {
+    /// The method prepares nothing that can be saved (only the hierarchy's build is).
+    #[error("{0} has no saved preparation")]
+    NotSaved(SolverKind),
+    /// The file could not be read, or was made for another grasp or magnitude.
+    #[error("{0}")]
+    Load(#[from] StoreError),
+    /// The method refused its settings.
+    #[error("{0}")]
+    Solver(#[from] SolverError),
+}
+
+impl SolverChoice {
+    /// Whether this method's preparation can be saved and loaded (the hierarchy's build).
+    pub fn has_saved_preparation(&self) -> bool {
+        matches!(self, SolverChoice::Hierarchy(_))
+    }
+
+    /// Prepares `grasp` from a preparation saved at `path` (a hierarchy written by
+    /// [`Hierarchy::save`](crate::Hierarchy::save)), checked against `grasp` and `magnitude` as
+    /// it loads; the settings' query part applies.
+    pub fn prepare_saved(
+        &self,
+        grasp: &Grasp,
+        magnitude: Magnitude,
+        path: &Path,
+    ) -> Result<Box<dyn PreparedGrasp>, SavedPreparationError> {
+        match self {
+            SolverChoice::Hierarchy(s) => {
+                let hierarchy = Hierarchy::load(path, grasp, magnitude)?;
+                Ok(Box::new(HierarchyPrepared::new(Arc::new(hierarchy), *s)?))
+            }
+            SolverChoice::Socp(_)
+            | SolverChoice::RayShooting(_)
+            | SolverChoice::LpInner(_)
+            | SolverChoice::LpOuter(_) => Err(SavedPreparationError::NotSaved(self.kind())),
+        }
     }
 }
 

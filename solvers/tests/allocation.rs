@@ -176,20 +176,21 @@ fn repeated_hierarchy_queries_allocate_nothing() {
             for locator in Locator::ALL {
                 // 10: the hierarchy's own answer; 1e-2 and 1e-6: refined from the facet.
                 for tolerance in [10.0, 1e-2, 1e-6] {
-                    for from_last in [false, true] {
+                    for warm_start in [false, true] {
                         let mut solver = HierarchyMethod::new(HierarchySettings {
                             epsilon: Some(0.5),
                             tolerance,
                             locator,
-                            from_last,
+                            warm_start,
                             ..Default::default()
                         })
                         .prepare(&s.grasp, magnitude)
                         .unwrap();
                         let (solved, count) =
                             count_after_the_first(&mut solver, &wrenches, Status::Solved);
-                        let label =
-                            format!("{magnitude} {locator} tol={tolerance} from_last={from_last}");
+                        let label = format!(
+                            "{magnitude} {locator} tol={tolerance} warm_start={warm_start}"
+                        );
                         assert_eq!(solved, wrenches.len() - 1, "{label}");
                         assert_eq!(count, 0, "{label}: {count} allocations");
                     }

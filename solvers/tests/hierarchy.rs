@@ -258,7 +258,7 @@ fn budgets_stop_the_build_and_answers_stay_certified() {
 fn the_build_trace_records_every_insertion() {
     let s = HierarchySettings {
         epsilon: Some(0.3),
-        trace: true,
+        trace_build: true,
         probes: 64,
         ..Default::default()
     };
@@ -314,7 +314,7 @@ fn a_trajectory_starts_from_the_previous_facet_and_gives_the_same_answers() {
     let mut along = HierarchyPrepared::new(
         h.clone(),
         HierarchySettings {
-            from_last: true,
+            warm_start: true,
             ..settings(0.25, 10.0)
         },
     )

@@ -26,7 +26,7 @@ struct Summary<'a> {
 pub fn run(args: &BuildArgs) -> Result<(), String> {
     let grasp = Grasp::load(&args.grasp).map_err(|e| e.to_string())?;
     let mut settings = HierarchySettings {
-        trace: args.trace.is_some(),
+        trace_build: args.trace.is_some(),
         ..Default::default()
     };
     settings.epsilon = args.epsilon;

@@ -724,12 +724,12 @@ fn resolve_trace(asked: TraceSource, choice: &SolverChoice) -> Result<TraceSourc
     let facet = has_facet_trace(choice);
     let budget = has_iteration_limit(choice);
     match asked {
-        TraceSource::Auto if native => Ok(TraceSource::Native),
-        // A hierarchy's refinement from the located facet is the trace that says something (a
+        // A hierarchy's query traced from the located facet is the trace that says something (a
         // budget trace would rebuild it once per iteration limit); otherwise a budget trace
         // prepares the solver once per limit, but not by default for a method whose preparation
         // is a build (one that records a preparation trace).
         TraceSource::Auto if facet => Ok(TraceSource::Facet),
+        TraceSource::Auto if native => Ok(TraceSource::Native),
         TraceSource::Auto if budget && choice.preparation_traced().is_none() => {
             Ok(TraceSource::Budget)
         }

@@ -1,11 +1,7 @@
 //! `graspbench solve`: minimum-σ forces for one grasp file and one wrench.
 
-use std::sync::Arc;
-
-use grasp_solvers::{
-    Grasp, Hierarchy, HierarchyPrepared, PreparedGrasp, Solution, SolverChoice, Verification,
-    verify,
-};
+use grasp_solvers::registry::SavedPreparationError;
+use grasp_solvers::{Grasp, PreparedGrasp, Solution, SolverChoice, Verification, verify};
 use serde::Serialize;
 
 use crate::cli::{Format, SolveArgs};
@@ -27,21 +23,18 @@ pub fn run(args: &SolveArgs) -> Result<(), String> {
     let grasp = Grasp::load(&args.grasp).map_err(|e| e.to_string())?;
     let choice = SolverChoice::new(args.solver, &args.settings.common())
         .map_err(|e| format!("{}: {e}", args.solver))?;
-    let mut prepared: Box<dyn PreparedGrasp> = match (&args.hierarchy, choice) {
-        (Some(path), SolverChoice::Hierarchy(settings)) => {
-            let hierarchy = Hierarchy::load(path, &grasp, args.magnitude)
-                .map_err(|e| format!("{}: {e}", path.display()))?;
-            Box::new(
-                HierarchyPrepared::new(Arc::new(hierarchy), settings).map_err(|e| e.to_string())?,
-            )
-        }
-        (Some(_), _) => {
-            return Err(format!(
-                "--hierarchy is a saved hierarchy for --solver hierarchy, not for {}",
-                args.solver
-            ));
-        }
-        (None, choice) => choice
+    let mut prepared: Box<dyn PreparedGrasp> = match &args.hierarchy {
+        Some(path) => choice
+            .prepare_saved(&grasp, args.magnitude, path)
+            .map_err(|e| match e {
+                SavedPreparationError::NotSaved(_) => format!(
+                    "--hierarchy is a saved hierarchy for --solver hierarchy, not for {}",
+                    args.solver
+                ),
+                SavedPreparationError::Load(e) => format!("{}: {e}", path.display()),
+                SavedPreparationError::Solver(e) => e.to_string(),
+            })?,
+        None => choice
             .prepare(&grasp, args.magnitude)
             .map_err(|e| e.to_string())?,
     };

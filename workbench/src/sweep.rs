@@ -34,7 +34,7 @@ use crate::dataset::QueryKind;
 use crate::provenance::{self, Provenance, Session};
 use crate::reference::Reference;
 use crate::store::{self, PrepareRecord, PrepareTraceRecord, Row, Store, TaskOutput, TraceRecord};
-use crate::trace::{BudgetTracer, FacetTracer, TraceSource, TraceStep, Tracer, micros};
+use crate::trace::{BudgetTracer, TraceSource, TraceStep, Tracer, micros};
 
 /// Keeps a string on one line of a CSV file.
 fn one_line(s: &str) -> String {
@@ -54,7 +54,7 @@ struct Slot {
     prepared: Result<Box<dyn PreparedGrasp>, String>,
     native: Option<Result<Tracer, String>>,
     budget: Option<BudgetTracer>,
-    facet: Option<Result<FacetTracer, String>>,
+    facet: Option<Result<Tracer, String>>,
 }
 
 /// The query list of one kind of a grasp: (query index, trajectory step, wrench).
@@ -280,7 +280,7 @@ fn prepare_slot(
         .then(|| BudgetTracer::new(choice, &g.grasp, magnitude));
     // Facet traces start from a fresh location, not a trajectory's previous facet: cold only.
     let facet = (tracing && run.trace == TraceSource::Facet && !is_warm(&choice)).then(|| {
-        FacetTracer::prepare(&choice, &g.grasp, magnitude)
+        Tracer::prepare(&choice, &g.grasp, magnitude)
             .expect("resolved to facet only for the hierarchy")
             .map_err(|e| e.to_string())
     });

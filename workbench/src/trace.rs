@@ -12,13 +12,12 @@
 //!   solver returns when stopped after k iterations, and its time the cost of getting there. New
 //!   solvers get it through the registry without any change here.
 //!
-//! * **facet** — for the polytope hierarchy: ray shooting warm-started from the located facet of
-//!   a twin hierarchy (the six vertices of the leaf the query's walk finds, docs/method.md §7.5),
-//!   its engine (Newton hand-over on, as the hierarchy refines by Newton from the facet at tight
-//!   tolerances) observed after every pivot and Newton step, with step 0 the facet's own
-//!   certificate (`σ_up = u_Fᵀd`, `σ_lo = σ_up / (1 + e_F)`). It is the refinement a hierarchy
-//!   query falls back to, traced; the hierarchy's own faster refinements (pivots on the stored
-//!   inverse, Newton from the facet) record no trace. [`FacetTracer`] builds the twin.
+//! * **facet** — for the polytope hierarchy: its own query observed, through the registry's
+//!   traced solve like a native trace (`HierarchyPrepared::answer` with an observer): step 1 the
+//!   located facet's query-time certificate (`σ_up` of its forces, `σ_lo = u_Fᵀd / h_W(u_F)`),
+//!   then every step of the refinement the timed query runs from that facet (pivots on the
+//!   stored inverse, or the Newton polish). It keeps its own name because it says where the
+//!   trace starts; a traced instance is prepared apart from the timed one, as for native traces.
 //!
 //! A trace step records the bounds and σ the solver holds after step k; the sweep adds the true
 //! relative error against σ*. The steps of a budget trace run cold, so the sweep records none for
@@ -26,12 +25,7 @@
 
 use std::time::Instant;
 
-use grasp_solvers::engine::{self, Start, TraceRecorder, Workspace};
-use grasp_solvers::hierarchy::{Hierarchy, build};
-use grasp_solvers::{
-    Grasp, HierarchySettings, Magnitude, PreparedGrasp, RayShootingSettings, SolverChoice,
-    SolverError, Status, SupportOracle, SupportPoint, Wrench,
-};
+use grasp_solvers::{Grasp, Magnitude, PreparedGrasp, SolverChoice, SolverError, Status, Wrench};
 use serde::{Deserialize, Serialize};
 
 /// A duration in µs with nanosecond resolution (so that it prints as `186.867`, not
@@ -52,7 +46,7 @@ pub enum TraceSource {
     Native,
     /// Re-solves with iteration limits 1, 2, ….
     Budget,
-    /// Ray shooting from the located facet of a hierarchy.
+    /// The hierarchy's query traced from its located facet.
     Facet,
     /// No trace.
     Off,
@@ -79,7 +73,8 @@ pub struct TraceStep {
     pub time_us: f64,
 }
 
-/// Whether a solver records a native per-iteration trace (`SolverChoice::solve_traced`).
+/// Whether a solver records a native per-iteration trace (`SolverChoice::solve_traced`; for
+/// the hierarchy the same trace as its facet trace).
 pub fn has_native_trace(choice: &SolverChoice) -> bool {
     choice.solve_traced().is_some()
 }
@@ -87,95 +82,6 @@ pub fn has_native_trace(choice: &SolverChoice) -> bool {
 /// Whether a method answers from a located facet whose refinement can be traced (the hierarchy).
 pub fn has_facet_trace(choice: &SolverChoice) -> bool {
     matches!(choice, SolverChoice::Hierarchy(_))
-}
-
-/// Ray shooting from the located facet of a twin hierarchy, traced (see the module docs).
-pub struct FacetTracer {
-    hierarchy: Hierarchy,
-    settings: HierarchySettings,
-    refine: RayShootingSettings,
-    workspace: Workspace,
-    points: Vec<SupportPoint>,
-}
-
-impl FacetTracer {
-    /// The twin of a hierarchy run, or `None` for another method.
-    pub fn prepare(
-        choice: &SolverChoice,
-        grasp: &Grasp,
-        magnitude: Magnitude,
-    ) -> Option<Result<FacetTracer, SolverError>> {
-        let SolverChoice::Hierarchy(settings) = choice else {
-            return None;
-        };
-        let settings = HierarchySettings {
-            from_last: false,
-            trace: false,
-            ..*settings
-        };
-        Some(build(grasp, magnitude, &settings).map(|hierarchy| {
-            let m = grasp.len();
-            FacetTracer {
-                hierarchy,
-                settings,
-                // The hierarchy's tolerance and pivot limit, and the Newton hand-over on from a
-                // warm start (the hierarchy refines by Newton from the facet at tight
-                // tolerances); every other setting ray shooting's.
-                refine: RayShootingSettings {
-                    tolerance: settings.tolerance,
-                    max_iterations: settings.max_iterations,
-                    newton_warm: true,
-                    trace: true,
-                    ..RayShootingSettings::default()
-                },
-                workspace: Workspace::new(m),
-                points: (0..6).map(|_| SupportPoint::new(m)).collect(),
-            }
-        }))
-    }
-
-    /// Locates `d`'s facet and shoots from it; no steps when no facet holds `d`.
-    pub fn solve(&mut self, d: &Wrench) -> Result<Vec<TraceStep>, SolverError> {
-        let set = self.hierarchy.wrench_set();
-        let scaled = set.scale_wrench(d);
-        let arr: [f64; 6] = scaled.into();
-        let Some(loc) = self.hierarchy.locate(&arr, self.settings.locator, None) else {
-            return Ok(Vec::new());
-        };
-        self.hierarchy.leaf_points(loc.leaf, &mut self.points);
-        let upper: f64 = loc.weights.iter().sum();
-        let gap = self.hierarchy.leaf_gaps()[loc.leaf as usize];
-        let mut steps = vec![TraceStep {
-            k: 1,
-            iterations: 0,
-            oracle_calls: 0,
-            status: None,
-            sigma: Some(upper),
-            lower_bound: Some(upper / (1.0 + gap)),
-            upper_bound: Some(upper),
-            time_us: 0.0,
-        }];
-        let mut rows = Vec::new();
-        engine::shoot(
-            set as &dyn SupportOracle,
-            &scaled,
-            Start::Points(&self.points),
-            &self.refine.engine(),
-            &mut self.workspace,
-            &mut TraceRecorder::new(&mut rows),
-        )?;
-        steps.extend(rows.iter().enumerate().map(|(i, row)| TraceStep {
-            k: i + 2,
-            iterations: row.iteration,
-            oracle_calls: row.oracle_calls,
-            status: None,
-            sigma: row.upper_bound,
-            lower_bound: (row.lower_bound > 0.0).then_some(row.lower_bound),
-            upper_bound: row.upper_bound,
-            time_us: row.time_us,
-        }));
-        Ok(steps)
-    }
 }
 
 /// A solver instance prepared with its per-solve trace on, so that its timed twin is not slowed.
@@ -285,7 +191,7 @@ impl BudgetTracer {
 mod tests {
     use super::*;
     use grasp_solvers::random::{GraspSampler, wrench_directions};
-    use grasp_solvers::{CommonSettings, ForceDistributor};
+    use grasp_solvers::{CommonSettings, ForceDistributor, HierarchySettings};
     use rand::SeedableRng;
 
     #[test]
@@ -359,7 +265,7 @@ mod tests {
                 epsilon: Some(0.5),
                 ..HierarchySettings::default()
             });
-            let mut tracer = FacetTracer::prepare(&choice, &grasp, m).unwrap().unwrap();
+            let mut tracer = Tracer::prepare(&choice, &grasp, m).unwrap().unwrap();
             for d in wrench_directions(&grasp, 5, &mut rng) {
                 let star = socp.solve(&d).unwrap().sigma.unwrap();
                 let steps = tracer.solve(&d).unwrap();
@@ -384,6 +290,6 @@ mod tests {
         // Only the hierarchy has one.
         let socp =
             SolverChoice::new(grasp_solvers::SolverKind::Socp, &CommonSettings::default()).unwrap();
-        assert!(FacetTracer::prepare(&socp, &grasp, Magnitude::NormalSum).is_none());
+        assert!(Tracer::prepare(&socp, &grasp, Magnitude::NormalSum).is_none());
     }
 }

@@ -212,7 +212,7 @@ impl Report {
 }
 
 /// How the inner loops ended; `ColdRestart` never leaves this module.
-enum Outcome {
+enum LoopEnd {
     Converged,
     IterationLimit,
     Stalled,
@@ -405,15 +405,15 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
     }
     let outcome = ws.solve(&counted, settings, d, start, observer);
     let termination = match outcome {
-        Outcome::Converged => Termination::GapReached,
-        Outcome::IterationLimit => Termination::IterationLimit,
-        Outcome::Stalled => Termination::Stalled,
+        LoopEnd::Converged => Termination::GapReached,
+        LoopEnd::IterationLimit => Termination::IterationLimit,
+        LoopEnd::Stalled => Termination::Stalled,
         // Every certificate is re-checked here, whichever path produced it, on the project's
         // one stated scale.
-        Outcome::Infeasible(u) if DualBound::of(&counted, &u, d).proves_infeasible() => {
+        LoopEnd::Infeasible(u) if DualBound::of(&counted, &u, d).proves_infeasible() => {
             Termination::Infeasible { direction: u }
         }
-        Outcome::Infeasible(_) | Outcome::Numerical | Outcome::ColdRestart => {
+        LoopEnd::Infeasible(_) | LoopEnd::Numerical | LoopEnd::ColdRestart => {
             Termination::NumericalFailure
         }
     };
@@ -475,7 +475,7 @@ impl Workspace {
         d: &Wrench,
         start: Start<'_>,
         observer: &mut V,
-    ) -> Outcome {
+    ) -> LoopEnd {
         self.iterations = 0;
         self.infeasible = None;
         self.newton_attempts = 0;
@@ -538,7 +538,7 @@ impl Workspace {
             // The previous query's wrench is in the basis cone; without one, the cone's axis is.
             let anchor = anchor.unwrap_or_else(|| self.cols * Vector6::repeat(1.0));
             match self.dual_phase(oracle, settings, d, anchor, observer) {
-                Some(Outcome::Numerical | Outcome::ColdRestart) => {
+                Some(LoopEnd::Numerical | LoopEnd::ColdRestart) => {
                     // The warm basis was unusable: start again from the artificial basis.
                     self.load_artificial(d, settings.big_m);
                 }
@@ -826,7 +826,7 @@ impl Workspace {
         d: &Wrench,
         anchor: Wrench,
         observer: &mut V,
-    ) -> Option<Outcome> {
+    ) -> Option<LoopEnd> {
         // Walk the segment from the anchor (a point the basis cone holds) to d: the row to leave
         // is the first weight to reach zero along the way, so each pivot crosses one facet of the
         // path — the parametric right-hand-side rule of the dual simplex.
@@ -838,10 +838,10 @@ impl Workspace {
                 return None;
             }
             if self.iterations - first >= DUAL_PIVOTS {
-                return Some(Outcome::ColdRestart);
+                return Some(LoopEnd::ColdRestart);
             }
             if self.iterations >= settings.max_iterations {
-                return Some(Outcome::IterationLimit);
+                return Some(LoopEnd::IterationLimit);
             }
             let at_anchor = self.binv * anchor;
             let mut r = 0;
@@ -861,7 +861,7 @@ impl Workspace {
             let rho: Wrench = self.binv.row(r).transpose();
             let level = self.price(oracle, &u, d);
             if let Some(cert) = self.infeasible {
-                return Some(Outcome::Infeasible(cert));
+                return Some(LoopEnd::Infeasible(cert));
             }
             observer.observe(&self.progress(oracle, None));
             // The best-priced point enters if it lies on d's side of the ridge (α_r < 0): it is
@@ -875,10 +875,10 @@ impl Workspace {
             }
             let alpha = self.binv * self.support.wrench;
             if !(alpha[r] < -PIVOT * alpha.amax()) {
-                return Some(Outcome::Numerical);
+                return Some(LoopEnd::Numerical);
             }
             if !self.pivot(r, &alpha, d, settings.refactor_every) {
-                return Some(Outcome::Numerical);
+                return Some(LoopEnd::Numerical);
             }
         }
     }
@@ -896,7 +896,7 @@ impl Workspace {
         u: &Wrench,
         rho: &Wrench,
         level: f64,
-    ) -> Option<Outcome> {
+    ) -> Option<LoopEnd> {
         let (u, rho) = (*u, *rho);
         let mut lo = 0.0;
         let mut t = 1.0;
@@ -904,14 +904,14 @@ impl Workspace {
         let mut doublings = 0;
         while value <= 0.0 {
             if let Some(cert) = self.infeasible {
-                return Some(Outcome::Infeasible(cert));
+                return Some(LoopEnd::Infeasible(cert));
             }
             lo = t;
             t *= 4.0;
             doublings += 1;
             if doublings > 30 {
                 // h(u − tρ) stays bounded while dᵀ(u − tρ) grows without bound.
-                return Some(Outcome::Infeasible(u - rho * t));
+                return Some(LoopEnd::Infeasible(u - rho * t));
             }
             value = self.price(oracle, &(u - rho * t), d) - level;
         }
@@ -956,7 +956,7 @@ impl Workspace {
         settings: &EngineSettings,
         d: &Wrench,
         observer: &mut V,
-    ) -> Outcome {
+    ) -> LoopEnd {
         // Stall detection: degenerate pivots (θ = 0) at the limit of rounding can revisit bases
         // without changing either bound.
         let mut best = (f64::INFINITY, 0.0);
@@ -995,7 +995,7 @@ impl Workspace {
                 h = self.price(oracle, &u, d);
             }
             if let Some(cert) = self.infeasible {
-                return Outcome::Infeasible(cert);
+                return LoopEnd::Infeasible(cert);
             }
             let upper = (!artificial).then(|| self.real_weight());
             if let Some(up) = upper
@@ -1004,7 +1004,7 @@ impl Workspace {
                 && self.confirm(oracle, d, settings.tolerance)
             {
                 observer.observe(&self.progress(oracle, upper));
-                return Outcome::Converged;
+                return LoopEnd::Converged;
             }
             // Close enough for Newton: polish the dual (and with it the forces); twice at most,
             // the second time from a basis ten times closer.
@@ -1019,18 +1019,18 @@ impl Workspace {
                 && let Some(sigma) = self.try_polish(oracle, settings, d)
             {
                 observer.observe(&self.progress(oracle, Some(sigma)));
-                return Outcome::Converged;
+                return LoopEnd::Converged;
             }
             observer.observe(&self.progress(oracle, upper));
             if self.iterations >= settings.max_iterations {
-                return Outcome::IterationLimit;
+                return LoopEnd::IterationLimit;
             }
             if let Some(up) = upper {
                 let progress = up < best.0 * (1.0 - 1e-15) || self.lower > best.1 * (1.0 + 1e-15);
                 best = (best.0.min(up), best.1.max(self.lower));
                 since_progress = if progress { 0 } else { since_progress + 1 };
                 if since_progress >= STALL_PIVOTS {
-                    restart_or!(Outcome::Stalled);
+                    restart_or!(LoopEnd::Stalled);
                 }
             }
             // Artificial weight near a Big-M optimum: the phase-one direction approaches an
@@ -1040,13 +1040,13 @@ impl Workspace {
                 && h <= 1.0 + CERTIFICATE_GAP * 0.1f64.powi(self.certificate_attempts as i32)
                 && let Some(u) = self.try_certificate(oracle, d)
             {
-                return Outcome::Infeasible(u);
+                return LoopEnd::Infeasible(u);
             }
             // Reduced cost of the support point: 1 − h (its cost is 1, its price uᵀs = h).
             if h <= 1.0 + settings.tolerance * 1e-3 {
                 if !artificial {
                     // Nothing improves yet the gap is open: rounding has the last word.
-                    return Outcome::Stalled;
+                    return LoopEnd::Stalled;
                 }
                 // Artificial weight left at a Big-M optimum: infeasible, or M too small.
                 let phase_one: Vector6<f64> =
@@ -1057,13 +1057,13 @@ impl Workspace {
                 if self.infeasible.is_some()
                     || (uid > 0.0 && hi <= infeasible::INFEASIBLE * uid / d.norm())
                 {
-                    return Outcome::Infeasible(ui);
+                    return LoopEnd::Infeasible(ui);
                 }
                 if let Some(u) = self.try_certificate(oracle, d) {
-                    return Outcome::Infeasible(u);
+                    return LoopEnd::Infeasible(u);
                 }
                 if self.cost.max() > 1e15 {
-                    return Outcome::Numerical;
+                    return LoopEnd::Numerical;
                 }
                 for j in 0..6 {
                     if self.artificial[j] {
@@ -1075,10 +1075,10 @@ impl Workspace {
             }
             let alpha = self.binv * self.support.wrench;
             let Some(r) = ratio_test(&self.lambda, &alpha) else {
-                restart_or!(Outcome::Numerical);
+                restart_or!(LoopEnd::Numerical);
             };
             if !self.pivot(r, &alpha, d, settings.refactor_every) {
-                restart_or!(Outcome::Numerical);
+                restart_or!(LoopEnd::Numerical);
             }
         }
     }

@@ -142,7 +142,7 @@ impl Workspace {
 /// maximizers — balance `d` to `residual` (relative to `‖d‖`) and their σ is within `gap` of the
 /// best certified lower bound (the polish's own, or `lower`, one the caller already holds). The
 /// KKT residual need not reach rounding level: those forces are the answer, certified by what
-/// the caller checks of them. [`Stop::AT_ROUNDING`] asks for the KKT system solved to rounding.
+/// the caller checks of them. A stop with zero gap and residual asks for the KKT system solved to rounding.
 ///
 /// With `axes`, forces for the ±axis wrenches, a larger residual is cancelled instead: forces
 /// that balance `d + r` plus `|r_k|` times the answer for `−sign(r_k) e_k`, for each axis, balance
@@ -208,14 +208,6 @@ impl AxisForces<'_> {
 pub const RESIDUAL_PER_GAP: f64 = 1e-4;
 
 impl Stop<'_> {
-    /// No early stop: the KKT residual to rounding level (`10⁻¹⁴`).
-    pub const AT_ROUNDING: Stop<'static> = Stop {
-        gap: 0.0,
-        residual: 0.0,
-        lower: 0.0,
-        axes: None,
-    };
-
     /// Stop once the forces certify `gap` against the best of the polish's lower bounds and
     /// `lower`, balanced to [`RESIDUAL_PER_GAP`] times the gap and at most to `residual`.
     pub fn certifying(gap: f64, lower: f64, residual: f64) -> Stop<'static> {

@@ -25,11 +25,9 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use nalgebra::Matrix6;
-
-use super::{BuildReport, BuildStop, Hierarchy, HierarchySettings, TraceRow};
+use super::{BuildReport, BuildStop, BuildTraceRow, Hierarchy, HierarchySettings};
 use crate::closure::{AxisShots, axis_shots};
-use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
+use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
 use crate::sampling::unit_wrench;
@@ -142,7 +140,12 @@ fn axis_points(set: &WrenchSet) -> Result<([[f64; 6]; 12], Vec<[f64; 4]>), Solve
                 point[j / 2] = sign / sigma[j];
                 point
             });
-            Ok((points, forces))
+            // The build appends every support point's forces to this table; starting it at a
+            // power of two keeps its growth (and the structure's reported memory) what it was
+            // when the table was collected from an iterator.
+            let mut table = Vec::with_capacity(forces.len().next_power_of_two());
+            table.extend_from_slice(&forces);
+            Ok((points, table))
         }
         AxisShots::NotClosure { certificate } => Err(SolverError::NotForceClosure {
             certificate: certificate
@@ -198,7 +201,7 @@ pub fn build_observed(
         });
     }
     let mut probes = settings
-        .trace
+        .trace_build
         .then(|| Probes::new(settings.probes, &hull, 0x5eed));
     let mut trace = Vec::new();
     let mut refused = 0usize;
@@ -249,7 +252,7 @@ pub fn build_observed(
         }
         if let Some(probes) = probes.as_mut() {
             let (probe_worst, probe_median) = probes.update(&hull, &gap);
-            trace.push(TraceRow {
+            trace.push(BuildTraceRow {
                 insertions: hull.insertions().len(),
                 vertices: hull.points().len(),
                 facets: hull.live_count(),
@@ -294,21 +297,4 @@ fn estimated_memory(hull: &Hull, m: usize) -> usize {
     let leaves = hull.live_count() * (48 + 24 + 24 + 288 + 8);
     let points = hull.points().len() * (48 + 32 * m);
     all + leaves + points
-}
-
-/// The inverse of a facet's vertex matrix (the query's barycentric weights are `V⁻¹d`).
-pub(super) fn vertex_inverse(points: &[[f64; 6]], vertices: &[u32; 6]) -> Option<Matrix6<f64>> {
-    Matrix6::from_fn(|r, c| points[vertices[c] as usize][r]).try_inverse()
-}
-
-/// Crossed facet of `d` by a scan of live normals (build-time helper for the seed facets).
-pub(super) fn scan(normals: &[[f64; 6]], d: &[f64; 6]) -> u32 {
-    let mut best = (0u32, f64::NEG_INFINITY);
-    for (i, u) in normals.iter().enumerate() {
-        let g = dot(u, d);
-        if g > best.1 {
-            best = (i as u32, g);
-        }
-    }
-    best.0
 }

@@ -151,7 +151,7 @@ impl Hierarchy {
 
     /// `argmax uᵀd` over every leaf.
     pub fn scan_leaves(&self, d: &[f64; 6]) -> u32 {
-        super::build::scan(&self.leaf_normals, d)
+        super::structure::scan(&self.leaf_normals, d)
     }
 
     /// The scan for many wrenches at once, as one product of the leaf normals (`n × 6`) with the

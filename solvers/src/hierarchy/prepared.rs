@@ -1,0 +1,376 @@
+//! The hierarchy as a method: [`HierarchyMethod`] (the registry's entry, which builds per grasp),
+//! [`HierarchyPrepared`] (the [`PreparedGrasp`]: locate, certify, refine through the engine from
+//! the located facet, observed step by step when asked), its [`QueryCounters`], and
+//! [`solve_batch`].
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::engine::{self, EngineSettings, Observer, Progress, Start, TraceRecorder, Workspace};
+use crate::model::{Grasp, Magnitude, Wrench};
+use crate::oracle::{SupportOracle, WrenchSet};
+use crate::solution::{Solution, SolverError, Status, TraceRow, check_wrench};
+use crate::solver::{ForceDistributor, PreparedGrasp};
+
+use super::{Hierarchy, HierarchySettings, Locator, QueryWorkspace, build};
+
+/// The hierarchy as a method of the registry: builds (or is given) a hierarchy per grasp.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct HierarchyMethod {
+    /// Its settings.
+    pub settings: HierarchySettings,
+}
+
+impl HierarchyMethod {
+    /// The method with the given settings.
+    pub fn new(settings: HierarchySettings) -> HierarchyMethod {
+        HierarchyMethod { settings }
+    }
+}
+
+impl ForceDistributor for HierarchyMethod {
+    type Prepared = HierarchyPrepared;
+
+    /// Builds the hierarchy in memory (see [`build()`]).
+    fn prepare(
+        &self,
+        grasp: &Grasp,
+        magnitude: Magnitude,
+    ) -> Result<HierarchyPrepared, SolverError> {
+        let hierarchy = build(grasp, magnitude, &self.settings)?;
+        HierarchyPrepared::new(Arc::new(hierarchy), self.settings)
+    }
+}
+
+/// Answers many wrenches for one hierarchy at once, spread over rayon's threads (each thread
+/// with its own [`HierarchyPrepared`]); with [`Locator::Scan`] each chunk is located by one
+/// blocked product of the leaf normals with its wrenches ([`Hierarchy::scan_leaves_batch`]).
+/// `out[j]` answers `wrenches[j]`; `settings.warm_start` is ignored (the order of a batch is not a
+/// trajectory).
+pub fn solve_batch(
+    hierarchy: &Arc<Hierarchy>,
+    settings: &HierarchySettings,
+    wrenches: &[Wrench],
+    out: &mut [Solution],
+) -> Result<(), SolverError> {
+    use rayon::prelude::*;
+    if wrenches.len() != out.len() {
+        return Err(SolverError::InvalidSettings(format!(
+            "batch of {} wrenches with {} answers",
+            wrenches.len(),
+            out.len()
+        )));
+    }
+    let settings = HierarchySettings {
+        warm_start: false,
+        ..*settings
+    };
+    settings.validate()?;
+    const CHUNK: usize = 64;
+    out.par_chunks_mut(CHUNK)
+        .zip(wrenches.par_chunks(CHUNK))
+        .try_for_each_init(
+            || HierarchyPrepared::new(Arc::clone(hierarchy), settings),
+            |prepared, (answers, ws)| {
+                let p = prepared.as_mut().map_err(|e| e.clone())?;
+                if settings.locator == Locator::Scan {
+                    let set = hierarchy.wrench_set();
+                    let mut ds = [[0.0; 6]; CHUNK];
+                    let mut leaves = [0u32; CHUNK];
+                    for (d, w) in ds.iter_mut().zip(ws) {
+                        *d = set.scale_wrench(w).into();
+                    }
+                    hierarchy.scan_leaves_batch(&ds[..ws.len()], &mut leaves[..ws.len()]);
+                    let visited = hierarchy.leaf_count() as u32;
+                    for ((w, a), &leaf) in ws.iter().zip(answers.iter_mut()).zip(&leaves) {
+                        p.answer_located(w, Some((leaf, visited)), &mut (), a)?;
+                    }
+                } else {
+                    for (w, a) in ws.iter().zip(answers.iter_mut()) {
+                        p.solve_into(w, a)?;
+                    }
+                }
+                Ok(())
+            },
+        )
+}
+
+/// Counters of what the queries of one prepared hierarchy did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct QueryCounters {
+    /// Queries answered.
+    pub queries: usize,
+    /// Answers refined by the Newton polish from the located facet.
+    pub newton: usize,
+    /// Answers refined by the engine from the located facet without reaching its Newton polish.
+    pub pivots: usize,
+    /// Locations that needed the plateau step.
+    pub plateau: usize,
+    /// Locations that fell back to a scan of the leaves.
+    pub scans: usize,
+    /// Answers that failed certification at the located facet and were ray-shot cold instead.
+    pub fallbacks: usize,
+}
+
+/// Scratch of the refinement, sized for one grasp.
+struct Refinement {
+    settings: EngineSettings,
+    engine: Workspace,
+    /// A leaf's vertices, their forces and its inverse, for [`Start::Factored`].
+    cols: nalgebra::Matrix6<f64>,
+    column_forces: Vec<[f64; 4]>,
+    inverse: nalgebra::Matrix6<f64>,
+}
+
+/// A grasp prepared with a hierarchy: the shared structure, a query workspace, the refinement's
+/// scratch, and the previous answer's facet (trajectory mode). After the first query, a query
+/// allocates nothing.
+pub struct HierarchyPrepared {
+    hierarchy: Arc<Hierarchy>,
+    settings: HierarchySettings,
+    workspace: QueryWorkspace,
+    refinement: Refinement,
+    last_leaf: Option<u32>,
+    counters: QueryCounters,
+    trace: Vec<TraceRow>,
+}
+
+impl HierarchyPrepared {
+    /// Queries `hierarchy` with `settings`' query part (tolerance, locator, trajectory mode,
+    /// refinement pivot limit).
+    pub fn new(
+        hierarchy: Arc<Hierarchy>,
+        settings: HierarchySettings,
+    ) -> Result<HierarchyPrepared, SolverError> {
+        settings.validate()?;
+        let m = hierarchy.wrench_set().contact_count();
+        // The engine polishes (warm, from the facet) only below `newton_below`: above it, the
+        // few pivots to the tolerance cost less than Newton steps.
+        let defaults = EngineSettings::default();
+        let refine = EngineSettings {
+            tolerance: settings.tolerance,
+            max_iterations: settings.max_iterations,
+            newton_warm: true,
+            newton_gap: if settings.tolerance < settings.newton_below {
+                defaults.newton_gap
+            } else {
+                0.0
+            },
+            ..defaults
+        };
+        refine.validate().map_err(|e| match e {
+            SolverError::InvalidSettings(m) => {
+                SolverError::InvalidSettings(format!("hierarchy refinement {m}"))
+            }
+            e => e,
+        })?;
+        Ok(HierarchyPrepared {
+            workspace: QueryWorkspace::new(m),
+            refinement: Refinement {
+                settings: refine,
+                engine: Workspace::new(m),
+                cols: nalgebra::Matrix6::zeros(),
+                column_forces: vec![[0.0; 4]; 6 * m],
+                inverse: nalgebra::Matrix6::zeros(),
+            },
+            hierarchy,
+            settings,
+            last_leaf: None,
+            counters: QueryCounters::default(),
+            trace: Vec::new(),
+        })
+    }
+
+    /// The hierarchy queried.
+    pub fn hierarchy(&self) -> &Arc<Hierarchy> {
+        &self.hierarchy
+    }
+
+    /// What the queries so far did.
+    pub fn counters(&self) -> &QueryCounters {
+        &self.counters
+    }
+
+    /// Forgets the previous answer's facet (the next trajectory query starts from the seeds).
+    pub fn reset_trajectory(&mut self) {
+        self.last_leaf = None;
+    }
+}
+
+impl PreparedGrasp for HierarchyPrepared {
+    fn wrench_set(&self) -> &WrenchSet {
+        self.hierarchy.wrench_set()
+    }
+
+    fn solve_into(&mut self, wrench: &Wrench, out: &mut Solution) -> Result<(), SolverError> {
+        if self.settings.trace_queries {
+            let mut rows = std::mem::take(&mut self.trace);
+            let result = self.answer_located(wrench, None, &mut TraceRecorder::new(&mut rows), out);
+            self.trace = rows;
+            result
+        } else {
+            self.trace.clear();
+            self.answer_located(wrench, None, &mut (), out)
+        }
+    }
+
+    fn trace(&self) -> &[TraceRow] {
+        &self.trace
+    }
+}
+
+/// Passes the engine's progress on with the certificate's oracle call counted, so that a query's
+/// trace counts its calls as its [`Solution`] does.
+struct AfterCertificate<'a, V: ?Sized> {
+    observer: &'a mut V,
+    calls: usize,
+}
+
+impl<V: Observer + ?Sized> Observer for AfterCertificate<'_, V> {
+    #[inline]
+    fn observe(&mut self, progress: &Progress) {
+        self.observer.observe(&Progress {
+            oracle_calls: progress.oracle_calls + self.calls,
+            ..*progress
+        });
+    }
+}
+
+impl HierarchyPrepared {
+    /// Answers `wrench` into `out` as [`PreparedGrasp::solve_into`] does, with `observer` seeing
+    /// the query: step 0 is the query-time certificate of the located facet (its σ as the upper
+    /// bound, `u_Fᵀd / h_W(u_F)` as the lower, one oracle call), then every step of the engine's
+    /// refinement when the facet's gap is above the tolerance. A query the structure cannot
+    /// certify is ray-shot cold, observed from its first engine step.
+    pub fn answer<V: Observer + ?Sized>(
+        &mut self,
+        wrench: &Wrench,
+        observer: &mut V,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        self.answer_located(wrench, None, observer, out)
+    }
+
+    /// [`HierarchyPrepared::answer`], located by the settings' locator, or from `guess` (a leaf
+    /// and the facets visited to find it, e.g. from a batch scan) when given.
+    fn answer_located<V: Observer + ?Sized>(
+        &mut self,
+        wrench: &Wrench,
+        guess: Option<(u32, u32)>,
+        observer: &mut V,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        check_wrench(wrench)?;
+        let start = Instant::now();
+        let h: &Hierarchy = &self.hierarchy;
+        let set = h.wrench_set();
+        let d = set.scale_wrench(wrench);
+        let d6: [f64; 6] = d.into();
+        self.counters.queries += 1;
+        out.reset(Status::Solved);
+        if d6.iter().all(|x| *x == 0.0) {
+            out.sigma = Some(0.0);
+            out.lower_bound = Some(0.0);
+            out.upper_bound = Some(0.0);
+            self.workspace.forces.iter_mut().for_each(|f| *f = [0.0; 4]);
+            set.write_contact_forces(&self.workspace.forces, &mut out.contacts);
+            observer.observe(&Progress {
+                iterations: 0,
+                oracle_calls: 0,
+                lower_bound: 0.0,
+                upper_bound: Some(0.0),
+            });
+            out.set_time(start.elapsed());
+            return Ok(());
+        }
+        let from = if self.settings.warm_start {
+            self.last_leaf
+        } else {
+            None
+        };
+        let located = match guess {
+            Some((leaf, visited)) => h.finish_location(&d6, leaf, visited, true),
+            None => h.locate(&d6, self.settings.locator, from),
+        };
+        let certified = located
+            .as_ref()
+            .and_then(|loc| h.certify(&d6, loc, &mut self.workspace));
+        let (Some(loc), Some(cert)) = (located, certified) else {
+            // A defect of the structure (or a wrench it cannot certify): cold ray shooting,
+            // which needs nothing from it.
+            self.counters.fallbacks += 1;
+            self.last_leaf = None;
+            let report = engine::shoot(
+                set,
+                &d,
+                Start::Cold,
+                &self.refinement.settings,
+                &mut self.refinement.engine,
+                observer,
+            )?;
+            report.write_into(set, self.refinement.engine.forces(), out);
+            out.set_time(start.elapsed());
+            return Ok(());
+        };
+        if loc.plateau_steps > 0 {
+            self.counters.plateau += 1;
+        }
+        if loc.scanned && self.settings.locator != Locator::Scan {
+            self.counters.scans += 1;
+        }
+        self.last_leaf = Some(loc.leaf);
+        out.facets_visited = loc.visited as usize;
+        out.located_gap = Some(cert.gap);
+        out.oracle_calls = 1;
+        observer.observe(&Progress {
+            iterations: 0,
+            oracle_calls: 1,
+            lower_bound: cert.lower.min(cert.upper),
+            upper_bound: Some(cert.upper),
+        });
+        let tolerance = self.settings.tolerance;
+        if cert.gap <= tolerance {
+            // The hierarchy's own answer, certified.
+            out.sigma = Some(cert.upper);
+            out.upper_bound = Some(cert.upper);
+            out.lower_bound = Some(cert.lower.min(cert.upper));
+            set.write_contact_forces(&self.workspace.forces, &mut out.contacts);
+            out.set_time(start.elapsed());
+            return Ok(());
+        }
+        // Refine: the engine from the located facet, its basis and stored inverse, with the
+        // facet's certificate as the first lower bound (docs/method.md §7.6).
+        let r = &mut self.refinement;
+        h.leaf_factored(loc.leaf, &mut r.cols, &mut r.column_forces, &mut r.inverse);
+        let lower = cert.lower;
+        let report = engine::shoot(
+            set,
+            &d,
+            Start::Factored(engine::Factored {
+                points: &r.cols,
+                forces: &r.column_forces,
+                inverse: &r.inverse,
+                dual: Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support,
+            }),
+            &r.settings,
+            &mut r.engine,
+            &mut AfterCertificate { observer, calls: 1 },
+        )?;
+        if report.polished {
+            self.counters.newton += 1;
+        } else {
+            self.counters.pivots += 1;
+        }
+        report.write_into(set, self.refinement.engine.forces(), out);
+        if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
+            && lower > lo
+        {
+            // An earlier certificate may be the better one.
+            out.lower_bound = Some(lower.min(up));
+        }
+        out.set_time(start.elapsed());
+        Ok(())
+    }
+}

@@ -1,0 +1,388 @@
+//! The hierarchy's structure (see the [module docs](super)): vertices with their forces, every
+//! facet ever created and the insertion that deleted it (the DAG the descent walks), and the
+//! leaves — the final polytope's facets — with what a query reads (normals, neighbours, vertex
+//! inverses, certified gaps, the seed facets). Built by [`build()`](super::build()), saved and
+//! loaded by [`super::store`], located and certified by the query code.
+
+use nalgebra::Matrix6;
+
+use crate::engine::newton;
+use crate::hull::{Hull, NONE, dot};
+use crate::model::Wrench;
+use crate::oracle::SupportPoint;
+use crate::oracle::{SupportOracle, WrenchSet};
+use crate::sampling::unit_wrench;
+use crate::solution::SolverError;
+
+use super::{BuildReport, HierarchySettings};
+
+/// A leaf as it is stored: its facet id, neighbours (leaf indices), vertices, normal and gap.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct StoredLeaf {
+    pub(crate) facet: u32,
+    pub(crate) neighbours: [u32; 6],
+    pub(crate) vertices: [u32; 6],
+    pub(crate) normal: [f64; 6],
+    pub(crate) gap: f64,
+}
+
+/// A leaf as the walk reads it: its normal rounded to `f32` (the walk only compares `uᵀd`; the
+/// plateau-aware finish and the certificate use the exact normal and inverse) and its neighbours,
+/// in one 64-byte cache line, since a walk's time is mostly waiting for its leaves' memory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct WalkNode {
+    pub(crate) normal: [f32; 6],
+    pub(crate) neighbours: [u32; 6],
+}
+
+/// The prepared hierarchy of one grasp and magnitude: vertices with their forces, every facet
+/// ever created (the DAG the descent walks), and the leaves (the final polytope's facets) with
+/// what the query needs.
+#[derive(Debug, Clone)]
+pub struct Hierarchy {
+    pub(super) set: WrenchSet,
+    pub(super) settings: HierarchySettings,
+    /// Vertices (scaled wrenches) and their forces, `m` per vertex.
+    pub(super) points: Vec<[f64; 6]>,
+    pub(super) forces: Vec<[f64; 4]>,
+    /// Every facet's normal and the insertion that deleted it.
+    pub(super) facet_normals: Vec<[f64; 6]>,
+    pub(super) deleted_by: Vec<u32>,
+    /// Per insertion, the first facet it created and how many.
+    pub(super) children: Vec<(u32, u32)>,
+    /// Facets `0..roots` are the initial polytope's.
+    pub(super) roots: u32,
+    /// Facet → leaf index ([`NONE`] for deleted facets).
+    pub(super) leaf_of: Vec<u32>,
+    /// Leaves: normal, neighbours (leaf indices), vertices, `V⁻¹` (row-major), certified gap.
+    pub(super) leaf_normals: Vec<[f64; 6]>,
+    /// What the walk reads, one cache line per leaf: the normal in `f32` and the neighbours.
+    pub(super) leaf_walk: Vec<WalkNode>,
+    pub(super) leaf_vertices: Vec<[u32; 6]>,
+    pub(super) leaf_inverse: Vec<[f64; 36]>,
+    pub(super) leaf_gap: Vec<f64>,
+    /// Leaf facets crossed by the seed directions, and their normals (`f32`) in one small
+    /// contiguous table that stays in cache across queries.
+    pub(super) seeds: Vec<u32>,
+    pub(super) seed_normals: Vec<[f32; 6]>,
+    /// σ of the twelve axis points' answers (points `0..12`: `+e_k/σ` at `2k`, `−e_k/σ` at
+    /// `2k + 1`), which cancel a refinement's residual.
+    pub(super) axis_sigma: [f64; 12],
+    pub(super) report: BuildReport,
+}
+
+impl Hierarchy {
+    /// The finished structure from a built hull (every live facet's vertex matrix is inverted
+    /// here, once).
+    pub(super) fn assemble(
+        set: WrenchSet,
+        settings: HierarchySettings,
+        hull: Hull,
+        forces: Vec<[f64; 4]>,
+        gap: Vec<f64>,
+        report: BuildReport,
+    ) -> Result<Hierarchy, SolverError> {
+        let facets = hull.facets();
+        let mut leaf_of = vec![NONE; facets.len()];
+        let mut live = Vec::with_capacity(hull.live_count());
+        for (id, f) in facets.iter().enumerate() {
+            if f.is_live() {
+                leaf_of[id] = live.len() as u32;
+                live.push(id);
+            }
+        }
+        let roots = hull
+            .insertions()
+            .first()
+            .map_or(facets.len() as u32, |i| i.first);
+        let leaves: Vec<StoredLeaf> = live
+            .iter()
+            .map(|&id| {
+                let f = &facets[id];
+                StoredLeaf {
+                    facet: id as u32,
+                    neighbours: f.neighbours.map(|n| leaf_of[n as usize]),
+                    vertices: f.vertices,
+                    normal: f.normal,
+                    gap: gap[id],
+                }
+            })
+            .collect();
+        Hierarchy::from_tables(
+            set,
+            settings,
+            hull.points().to_vec(),
+            forces,
+            facets.iter().map(|f| f.normal).collect(),
+            facets.iter().map(|f| f.deleted_by).collect(),
+            hull.insertions()
+                .iter()
+                .map(|i| (i.first, i.created))
+                .collect(),
+            roots,
+            leaves,
+            report,
+        )
+        .map_err(|m| SolverError::Backend(format!("hierarchy: {m}")))
+    }
+
+    /// The structure from its stored tables; checks their consistency (a saved file is read
+    /// through here) and computes the leaf inverses and seeds.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn from_tables(
+        set: WrenchSet,
+        settings: HierarchySettings,
+        points: Vec<[f64; 6]>,
+        forces: Vec<[f64; 4]>,
+        facet_normals: Vec<[f64; 6]>,
+        deleted_by: Vec<u32>,
+        children: Vec<(u32, u32)>,
+        roots: u32,
+        leaves: Vec<StoredLeaf>,
+        report: BuildReport,
+    ) -> Result<Hierarchy, String> {
+        let bad = |m: String| Err(m);
+        let m = set.contact_count();
+        let n_facets = facet_normals.len();
+        if forces.len() != points.len() * m || deleted_by.len() != n_facets {
+            return bad("inconsistent table sizes".into());
+        }
+        if roots as usize > n_facets || leaves.is_empty() {
+            return bad("no facets".into());
+        }
+        for &(first, count) in &children {
+            if first as usize + count as usize > n_facets || count == 0 {
+                return bad("an insertion names facets that do not exist".into());
+            }
+        }
+        let mut leaf_of = vec![NONE; n_facets];
+        for (i, leaf) in leaves.iter().enumerate() {
+            let id = leaf.facet as usize;
+            if id >= n_facets || leaf_of[id] != NONE || deleted_by[id] != NONE {
+                return bad(format!(
+                    "leaf {i} names facet {id}, which is not a live facet"
+                ));
+            }
+            leaf_of[id] = i as u32;
+        }
+        for (id, &k) in deleted_by.iter().enumerate() {
+            if (k == NONE) != (leaf_of[id] != NONE) || (k != NONE && k as usize >= children.len()) {
+                return bad(format!(
+                    "facet {id} is neither a leaf nor deleted by an insertion"
+                ));
+            }
+        }
+        // The first twelve points are the cross-polytope's, on the axes (docs/method.md §7.6).
+        let mut axis_sigma = [0.0; 12];
+        for (j, sigma) in axis_sigma.iter_mut().enumerate() {
+            let (k, sign) = (j / 2, if j % 2 == 0 { 1.0 } else { -1.0 });
+            let on_axis = points.get(j).is_some_and(|p| {
+                p.iter()
+                    .enumerate()
+                    .all(|(i, x)| (i == k) == (*x != 0.0) && x.is_finite())
+                    && p[k] * sign > 0.0
+            });
+            if !on_axis {
+                return bad(format!("point {j} is not the axis point it should be"));
+            }
+            *sigma = sign / points[j][k];
+        }
+        let mut leaf_normals = Vec::with_capacity(leaves.len());
+        let mut leaf_walk = Vec::with_capacity(leaves.len());
+        let mut leaf_vertices = Vec::with_capacity(leaves.len());
+        let mut leaf_inverse = Vec::with_capacity(leaves.len());
+        let mut leaf_gap = Vec::with_capacity(leaves.len());
+        for (i, leaf) in leaves.iter().enumerate() {
+            let StoredLeaf {
+                facet: id,
+                neighbours,
+                vertices,
+                normal,
+                gap,
+            } = *leaf;
+            if neighbours.iter().any(|&n| n as usize >= leaves.len())
+                || vertices.iter().any(|&v| v as usize >= points.len())
+                || normal != facet_normals[id as usize]
+            {
+                return bad(format!(
+                    "leaf {i} names neighbours or vertices that do not exist"
+                ));
+            }
+            let Some(inv) = vertex_inverse(&points, &vertices) else {
+                return bad(format!("leaf {i} has a singular vertex matrix"));
+            };
+            let mut rows = [0.0; 36];
+            for r in 0..6 {
+                for c in 0..6 {
+                    rows[6 * r + c] = inv[(r, c)];
+                }
+            }
+            leaf_normals.push(normal);
+            leaf_walk.push(WalkNode {
+                normal: normal.map(|x| x as f32),
+                neighbours,
+            });
+            leaf_vertices.push(vertices);
+            leaf_inverse.push(rows);
+            leaf_gap.push(gap);
+        }
+        let mut hierarchy = Hierarchy {
+            set,
+            settings,
+            points,
+            forces,
+            facet_normals,
+            deleted_by,
+            children,
+            roots,
+            leaf_of,
+            leaf_normals,
+            leaf_walk,
+            leaf_vertices,
+            leaf_inverse,
+            leaf_gap,
+            seeds: Vec::new(),
+            seed_normals: Vec::new(),
+            axis_sigma,
+            report,
+        };
+        hierarchy.seeds = hierarchy.seed_facets(settings.seeds);
+        hierarchy.seed_normals = hierarchy
+            .seeds
+            .iter()
+            .map(|&s| hierarchy.leaf_walk[s as usize].normal)
+            .collect();
+        Ok(hierarchy)
+    }
+
+    /// The leaves crossed by `count` fixed directions: the twelve ±axes, then seeded random ones.
+    pub(super) fn seed_facets(&self, count: usize) -> Vec<u32> {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_f00d);
+        let mut seeds: Vec<u32> = (0..count)
+            .map(|k| {
+                let d: [f64; 6] = if k < 12 {
+                    let mut e = [0.0; 6];
+                    e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
+                    e
+                } else {
+                    unit_wrench(&mut rng).into()
+                };
+                scan(&self.leaf_normals, &d)
+            })
+            .collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        seeds
+    }
+
+    /// The grasp and magnitude.
+    pub fn wrench_set(&self) -> &WrenchSet {
+        &self.set
+    }
+
+    /// The settings it was built (and is queried) with.
+    pub fn settings(&self) -> &HierarchySettings {
+        &self.settings
+    }
+
+    /// What the build did.
+    pub fn report(&self) -> &BuildReport {
+        &self.report
+    }
+
+    /// Number of leaves (facets of the final polytope).
+    pub fn leaf_count(&self) -> usize {
+        self.leaf_normals.len()
+    }
+
+    /// Number of facets ever created.
+    pub fn facet_count(&self) -> usize {
+        self.facet_normals.len()
+    }
+
+    /// The certified gap `h_W(u_F) − 1` recorded for each leaf at build time.
+    pub fn leaf_gaps(&self) -> &[f64] {
+        &self.leaf_gap
+    }
+
+    /// Leaf normals `u_F` (scaled coordinates), for brute-force checks.
+    pub fn leaf_normals(&self) -> &[[f64; 6]] {
+        &self.leaf_normals
+    }
+
+    /// Bytes held by the structure's tables.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.points.capacity() * size_of::<[f64; 6]>()
+            + self.forces.capacity() * size_of::<[f64; 4]>()
+            + self.facet_normals.capacity() * size_of::<[f64; 6]>()
+            + self.deleted_by.capacity() * 4
+            + self.children.capacity() * 8
+            + self.leaf_of.capacity() * 4
+            + self.leaf_normals.capacity() * size_of::<[f64; 6]>()
+            + self.leaf_walk.capacity() * size_of::<WalkNode>()
+            + self.leaf_vertices.capacity() * size_of::<[u32; 6]>()
+            + self.leaf_inverse.capacity() * size_of::<[f64; 36]>()
+            + self.leaf_gap.capacity() * 8
+            + self.seeds.capacity() * 4
+            + self.seed_normals.capacity() * size_of::<[f32; 6]>()
+    }
+
+    /// The answers for the twelve ±axis wrenches (the initial polytope's vertices), which cancel
+    /// the residual of refined forces.
+    pub fn axis_forces(&self) -> newton::AxisForces<'_> {
+        newton::AxisForces {
+            sigma: self.axis_sigma,
+            forces: &self.forces[..12 * self.set.contact_count()],
+        }
+    }
+
+    /// A leaf's vertices as the columns of `cols`, their forces (`m` per column) in `forces` and
+    /// the stored inverse of `cols` in `inverse`: a [`Start::Factored`] for the engine.
+    pub fn leaf_factored(
+        &self,
+        leaf: u32,
+        cols: &mut nalgebra::Matrix6<f64>,
+        forces: &mut [[f64; 4]],
+        inverse: &mut nalgebra::Matrix6<f64>,
+    ) {
+        let m = self.set.contact_count();
+        for (j, &v) in self.leaf_vertices[leaf as usize].iter().enumerate() {
+            let v = v as usize;
+            cols.set_column(j, &Wrench::from(self.points[v]));
+            forces[j * m..(j + 1) * m].copy_from_slice(&self.forces[v * m..(v + 1) * m]);
+        }
+        *inverse = nalgebra::Matrix6::from_row_slice(&self.leaf_inverse[leaf as usize]);
+    }
+
+    /// The six vertices of a leaf as support points with their forces (scaled), the state ray
+    /// shooting resumes from, written into `points` (six points of this grasp's contact count).
+    pub fn leaf_points(&self, leaf: u32, points: &mut [SupportPoint]) {
+        let m = self.set.contact_count();
+        for (p, &v) in points.iter_mut().zip(&self.leaf_vertices[leaf as usize]) {
+            let v = v as usize;
+            p.wrench = Wrench::from(self.points[v]);
+            p.value = 1.0;
+            p.forces.copy_from_slice(&self.forces[v * m..(v + 1) * m]);
+        }
+    }
+}
+
+/// The inverse of a facet's vertex matrix (the query's barycentric weights are `V⁻¹d`).
+pub(super) fn vertex_inverse(points: &[[f64; 6]], vertices: &[u32; 6]) -> Option<Matrix6<f64>> {
+    Matrix6::from_fn(|r, c| points[vertices[c] as usize][r]).try_inverse()
+}
+
+/// Crossed facet of `d` by a scan of live normals (the seed facets, and the scan locator).
+pub(super) fn scan(normals: &[[f64; 6]], d: &[f64; 6]) -> u32 {
+    let mut best = (0u32, f64::NEG_INFINITY);
+    for (i, u) in normals.iter().enumerate() {
+        let g = dot(u, d);
+        if g > best.1 {
+            best = (i as u32, g);
+        }
+    }
+    best.0
+}
