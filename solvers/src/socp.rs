@@ -32,7 +32,7 @@
 //! what the solver checks itself, with the exact support oracle, from the answer alone:
 //!
 //! * The multipliers of the equilibrium rows give a direction `u = −z_eq`, and one oracle call
-//!   turns it into what it certifies ([`DualBound`]): a lower bound `uᵀd / h_W(u)` on σ* for any
+//!   turns it into what it certifies ([`DualBound`](crate::DualBound)): a lower bound `uᵀd / h_W(u)` on σ* for any
 //!   answer, or a proof of infeasibility.
 //! * `solved` — σ(f) of the returned forces and that certified lower bound agree within the
 //!   stated accuracy `a =` [`SocpSettings::accuracy`], and the forces balance `d̂` and lie in the
@@ -45,7 +45,7 @@
 //!   they are. `iteration-limit` — the limit, with both numbers. `numerical-failure` — anything
 //!   else, including an unboundedness claim (the objective is bounded below by 0).
 //! * `infeasible` — only when clarabel claims primal infeasibility *and* its Farkas direction
-//!   passes [`DualBound::proves_infeasible`]; otherwise `numerical-failure`, with the lower bound
+//!   passes [`DualBound::proves_infeasible`](crate::DualBound::proves_infeasible); otherwise `numerical-failure`, with the lower bound
 //!   the direction still certifies.
 //!
 //! There is no upper bound: the interior-point forces are feasible only to the accuracy.

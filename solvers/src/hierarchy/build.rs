@@ -125,13 +125,16 @@ impl Probes {
     }
 }
 
+/// The twelve axis points `±e_k / σ*(±e_k)` (scaled coordinates), axis k's positive one first.
+type AxisPoints = [[f64; 6]; 12];
+
 /// Certified gap of the twelve axis points.
 const AXIS_TOLERANCE: f64 = 1e-9;
 
 /// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W` (axis k's positive
 /// point first) and their forces of σ = 1, `m` per point, from [`axis_shots`], which decides force
 /// closure on the way: a grasp that is not is refused with its certificate (grasp units).
-fn axis_points(set: &WrenchSet) -> Result<([[f64; 6]; 12], Vec<[f64; 4]>), SolverError> {
+fn axis_points(set: &WrenchSet) -> Result<(AxisPoints, Vec<[f64; 4]>), SolverError> {
     match axis_shots(set, AXIS_TOLERANCE)? {
         AxisShots::Closure { sigma, forces } => {
             let points = std::array::from_fn(|j| {

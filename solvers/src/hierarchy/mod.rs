@@ -121,9 +121,9 @@ pub struct HierarchySettings {
     /// sweep files as `trace` too).
     #[serde(alias = "trace")]
     pub trace_build: bool,
-    /// Record a per-query trace of every [`PreparedGrasp::solve_into`]: step 0 the located
+    /// Record a per-query trace of every [`PreparedGrasp::solve_into`](crate::PreparedGrasp::solve_into): step 0 the located
     /// facet's certificate, then the refinement's engine steps (read back with
-    /// [`PreparedGrasp::trace`]).
+    /// [`PreparedGrasp::trace`](crate::PreparedGrasp::trace)).
     pub trace_queries: bool,
     /// Probe directions of the trace.
     pub probes: usize,

@@ -52,7 +52,7 @@ const CONE: f64 = 1e-10;
 pub struct Location {
     /// The leaf whose cone holds `d`.
     pub leaf: u32,
-    /// Its weights `λ = V⁻¹d` (non-negative up to [`WEIGHT`]).
+    /// Its weights `λ = V⁻¹d` (non-negative up to `WEIGHT`).
     pub weights: [f64; 6],
     /// Facets whose `uᵀd` was evaluated (seeds, children, neighbours, or every leaf).
     pub visited: u32,
@@ -156,7 +156,7 @@ impl Hierarchy {
 
     /// The scan for many wrenches at once, as one product of the leaf normals (`n × 6`) with the
     /// wrenches (`6 × k`), blocked so that each normal is loaded once per block of
-    /// [`SCAN_BLOCK`] wrenches; `out[j] = argmax_F u_Fᵀd_j`.
+    /// `SCAN_BLOCK` wrenches; `out[j] = argmax_F u_Fᵀd_j`.
     pub fn scan_leaves_batch(&self, ds: &[[f64; 6]], out: &mut [u32]) {
         for (block, leaves) in ds.chunks(SCAN_BLOCK).zip(out.chunks_mut(SCAN_BLOCK)) {
             let mut best = [(0u32, f64::NEG_INFINITY); SCAN_BLOCK];

@@ -340,7 +340,7 @@ impl Hierarchy {
     }
 
     /// A leaf's vertices as the columns of `cols`, their forces (`m` per column) in `forces` and
-    /// the stored inverse of `cols` in `inverse`: a [`Start::Factored`] for the engine.
+    /// the stored inverse of `cols` in `inverse`: a [`Start::Factored`](crate::engine::Start::Factored) for the engine.
     pub fn leaf_factored(
         &self,
         leaf: u32,
