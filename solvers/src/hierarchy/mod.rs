@@ -41,7 +41,7 @@ pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, solve_batc
 pub use query::{Certified, Location, QueryWorkspace};
 pub use store::StoreError;
 pub use structure::Hierarchy;
-pub(crate) use structure::StoredLeaf;
+pub(crate) use structure::{StoredLeaf, Tables};
 
 use crate::hull::NONE;
 use crate::model::Magnitude;

@@ -21,7 +21,7 @@
 
 use std::path::Path;
 
-use super::{BuildReport, Hierarchy, HierarchySettings, StoredLeaf};
+use super::{BuildReport, Hierarchy, HierarchySettings, StoredLeaf, Tables};
 use crate::model::{Grasp, Magnitude};
 use crate::oracle::{SupportOracle, WrenchSet};
 
@@ -359,7 +359,7 @@ impl Hierarchy {
         if r.at != r.data.len() {
             return Err(corrupt("unread bytes after the tables".into()));
         }
-        Hierarchy::from_tables(
+        Hierarchy::from_tables(Tables {
             set,
             settings,
             points,
@@ -370,7 +370,7 @@ impl Hierarchy {
             roots,
             leaves,
             report,
-        )
+        })
         .map_err(corrupt)
     }
 

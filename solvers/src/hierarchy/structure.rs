@@ -9,12 +9,34 @@ use nalgebra::Matrix6;
 use crate::engine::newton;
 use crate::hull::{Hull, NONE, dot};
 use crate::model::Wrench;
-use crate::oracle::SupportPoint;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
 
 use super::{BuildReport, HierarchySettings};
+
+/// The tables a hierarchy is made of, as the build produces them or a saved file holds them:
+/// [`Hierarchy::from_tables`] checks their consistency and derives the rest.
+pub(crate) struct Tables {
+    /// The set they were built for.
+    pub(crate) set: WrenchSet,
+    /// The settings of the build.
+    pub(crate) settings: HierarchySettings,
+    /// Vertices (scaled wrenches) and their forces, `m` per vertex.
+    pub(crate) points: Vec<[f64; 6]>,
+    pub(crate) forces: Vec<[f64; 4]>,
+    /// Every facet's normal and the insertion that deleted it.
+    pub(crate) facet_normals: Vec<[f64; 6]>,
+    pub(crate) deleted_by: Vec<u32>,
+    /// Per insertion, the first facet it created and how many.
+    pub(crate) children: Vec<(u32, u32)>,
+    /// Facets `0..roots` are the initial polytope's.
+    pub(crate) roots: u32,
+    /// The leaves as stored.
+    pub(crate) leaves: Vec<StoredLeaf>,
+    /// The build's report.
+    pub(crate) report: BuildReport,
+}
 
 /// A leaf as it is stored: its facet id, neighbours (leaf indices), vertices, normal and gap.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -109,39 +131,40 @@ impl Hierarchy {
                 }
             })
             .collect();
-        Hierarchy::from_tables(
+        Hierarchy::from_tables(Tables {
             set,
             settings,
-            hull.points().to_vec(),
+            points: hull.points().to_vec(),
             forces,
-            facets.iter().map(|f| f.normal).collect(),
-            facets.iter().map(|f| f.deleted_by).collect(),
-            hull.insertions()
+            facet_normals: facets.iter().map(|f| f.normal).collect(),
+            deleted_by: facets.iter().map(|f| f.deleted_by).collect(),
+            children: hull
+                .insertions()
                 .iter()
                 .map(|i| (i.first, i.created))
                 .collect(),
             roots,
             leaves,
             report,
-        )
+        })
         .map_err(|m| SolverError::Backend(format!("hierarchy: {m}")))
     }
 
     /// The structure from its stored tables; checks their consistency (a saved file is read
     /// through here) and computes the leaf inverses and seeds.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn from_tables(
-        set: WrenchSet,
-        settings: HierarchySettings,
-        points: Vec<[f64; 6]>,
-        forces: Vec<[f64; 4]>,
-        facet_normals: Vec<[f64; 6]>,
-        deleted_by: Vec<u32>,
-        children: Vec<(u32, u32)>,
-        roots: u32,
-        leaves: Vec<StoredLeaf>,
-        report: BuildReport,
-    ) -> Result<Hierarchy, String> {
+    pub(super) fn from_tables(tables: Tables) -> Result<Hierarchy, String> {
+        let Tables {
+            set,
+            settings,
+            points,
+            forces,
+            facet_normals,
+            deleted_by,
+            children,
+            roots,
+            leaves,
+            report,
+        } = tables;
         let bad = |m: String| Err(m);
         let m = set.contact_count();
         let n_facets = facet_normals.len();
@@ -355,18 +378,6 @@ impl Hierarchy {
             forces[j * m..(j + 1) * m].copy_from_slice(&self.forces[v * m..(v + 1) * m]);
         }
         *inverse = nalgebra::Matrix6::from_row_slice(&self.leaf_inverse[leaf as usize]);
-    }
-
-    /// The six vertices of a leaf as support points with their forces (scaled), the state ray
-    /// shooting resumes from, written into `points` (six points of this grasp's contact count).
-    pub fn leaf_points(&self, leaf: u32, points: &mut [SupportPoint]) {
-        let m = self.set.contact_count();
-        for (p, &v) in points.iter_mut().zip(&self.leaf_vertices[leaf as usize]) {
-            let v = v as usize;
-            p.wrench = Wrench::from(self.points[v]);
-            p.value = 1.0;
-            p.forces.copy_from_slice(&self.forces[v * m..(v + 1) * m]);
-        }
     }
 }
 
