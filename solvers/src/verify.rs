@@ -16,7 +16,7 @@ use serde::Serialize;
 
 use crate::model::{ContactForce, Wrench};
 use crate::normalize::times_pow2;
-use crate::oracle::WrenchSet;
+use crate::oracle::{SupportOracle, WrenchSet};
 
 /// What [`verify`] recomputed.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -82,50 +82,49 @@ pub fn verify(set: &WrenchSet, wrench: &Wrench, forces: &[ContactForce]) -> Veri
         .for_each(|x| *x = times_pow2(*x, -k2));
     d.iter_mut().for_each(|x| *x = times_pow2(*x, -k2));
     let k = k1 + k2;
-    let r = (set.resultant(&scaled) - d).norm();
-    let dn = d.norm();
-    let residual = if dn > 0.0 { r / dn } else { times_pow2(r, k) };
-    let sigma = set.sigma(&scaled);
-    let worst = set
-        .contacts()
-        .iter()
-        .zip(&scaled)
-        .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
-        .fold(0.0, f64::max);
-    let cone_violation = if sigma > 0.0 {
-        worst / sigma
-    } else {
-        times_pow2(worst, k)
-    };
+    let v = verify_scaled(set, &d, &scaled);
+    // The zero cases are absolute, so they carry the common scale back.
     Verification {
-        residual,
-        cone_violation,
-        sigma: times_pow2(sigma, k),
+        residual: if d.norm() > 0.0 {
+            v.residual
+        } else {
+            times_pow2(v.residual, k)
+        },
+        cone_violation: if v.sigma > 0.0 {
+            v.cone_violation
+        } else {
+            times_pow2(v.cone_violation, k)
+        },
+        sigma: times_pow2(v.sigma, k),
     }
 }
 
-/// Violation of one friction cone in normal-force units (scaled spin `f[3]`, scaled `mu_spin`).
-pub(crate) fn cone_violation(mu: f64, mu_spin: f64, f: &[f64; 4]) -> f64 {
-    let tangential = f[1].hypot(f[2]);
-    let mut forbidden = 0.0;
-    let mut q2 = 0.0;
-    if mu > 0.0 {
-        q2 += (tangential / mu).powi(2);
-    } else {
-        forbidden += tangential;
+/// The scaled answer check, the one every solver's certification goes through (the engine's,
+/// the hierarchy's, the clarabel backend's, and [`verify`] itself): for scaled per-contact
+/// `forces` and the scaled wrench `d`, the residual `‖Σ_i G_i f_i − d‖ / ‖d‖` (absolute when
+/// `d = 0`), the worst cone violation relative to σ (absolute when σ = 0) and σ, all recomputed
+/// through `oracle`. The caller passes as many forces as the oracle has contacts.
+pub fn verify_scaled<O: SupportOracle + ?Sized>(
+    oracle: &O,
+    d: &Wrench,
+    forces: &[[f64; 4]],
+) -> Verification {
+    let r = (oracle.resultant(forces) - d).norm();
+    let dn = d.norm();
+    let residual = if dn > 0.0 { r / dn } else { r };
+    let sigma = oracle.sigma(forces);
+    let worst = oracle.cone_violation(forces);
+    let cone_violation = if sigma > 0.0 { worst / sigma } else { worst };
+    Verification {
+        residual,
+        cone_violation,
+        sigma,
     }
-    if mu_spin > 0.0 {
-        q2 += (f[3] / mu_spin).powi(2);
-    } else {
-        forbidden += f[3].abs();
-    }
-    let excess = q2.sqrt() - f[0];
-    forbidden + excess.max(-f[0]).max(0.0)
 }
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use crate::oracle::cone_violation;
 
     #[test]
     fn violation_of_each_kind_of_contact() {

@@ -6,9 +6,9 @@
 //! measured region. A region counts every allocation, reallocations included; the first query of
 //! each solver is left outside it, since buffers take their size there.
 
+use grasp_solvers::engine::{self, Start, Workspace};
 use grasp_solvers::polytope::Polytope;
 use grasp_solvers::random::{GraspSampler, wrench_directions};
-use grasp_solvers::ray_shooting::engine::{self, Start, Workspace};
 use grasp_solvers::{
     ForceDistributor, Magnitude, PreparedGrasp, RayShooting, RayShootingSettings, Solution, Status,
     Wrench,
@@ -128,7 +128,7 @@ fn repeated_warm_starts_from_a_given_basis_allocate_nothing() {
         let basis = solver.last_basis().unwrap();
         let set = solver.wrench_set().clone();
         let mut ws = Workspace::new(grasp.len());
-        let settings = RayShootingSettings::default();
+        let settings = RayShootingSettings::default().engine();
         let d0 = set.scale_wrench(&wrenches[0]);
         engine::shoot(&set, &d0, Start::Basis(&basis), &settings, &mut ws, &mut ()).unwrap();
         let scaled: Vec<Wrench> = wrenches.iter().map(|w| set.scale_wrench(w)).collect();
@@ -151,7 +151,7 @@ fn the_engine_on_an_explicit_polytope_allocates_nothing() {
         .collect();
     let cube = Polytope::new(points).unwrap();
     let mut ws = Workspace::new(64);
-    let settings = RayShootingSettings::default();
+    let settings = RayShootingSettings::default().engine();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let ds: Vec<Wrench> = (0..30)
         .map(|_| grasp_solvers::random::unit_wrench(&mut rng))
@@ -176,20 +176,21 @@ fn repeated_hierarchy_queries_allocate_nothing() {
             for locator in Locator::ALL {
                 // 10: the hierarchy's own answer; 1e-2 and 1e-6: refined from the facet.
                 for tolerance in [10.0, 1e-2, 1e-6] {
-                    for from_last in [false, true] {
+                    for warm_start in [false, true] {
                         let mut solver = HierarchyMethod::new(HierarchySettings {
                             epsilon: Some(0.5),
                             tolerance,
                             locator,
-                            from_last,
+                            warm_start,
                             ..Default::default()
                         })
                         .prepare(&s.grasp, magnitude)
                         .unwrap();
                         let (solved, count) =
                             count_after_the_first(&mut solver, &wrenches, Status::Solved);
-                        let label =
-                            format!("{magnitude} {locator} tol={tolerance} from_last={from_last}");
+                        let label = format!(
+                            "{magnitude} {locator} tol={tolerance} warm_start={warm_start}"
+                        );
                         assert_eq!(solved, wrenches.len() - 1, "{label}");
                         assert_eq!(count, 0, "{label}: {count} allocations");
                     }

@@ -86,7 +86,7 @@ fn edited_settings_in_a_saved_hierarchy_are_refused_in_one_line() {
             value,
         ))
         .unwrap();
-        settings.trace = true;
+        settings.trace_build = true;
         assert!(settings.validate().is_err(), "{field} = {value}");
     }
 }

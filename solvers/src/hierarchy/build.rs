@@ -10,7 +10,8 @@
 //! ```
 //!
 //! The initial polytope is the cross-polytope of the points where the twelve axis rays leave `W`
-//! (found by certified ray shooting; forces of σ = 1 come with them) rather than a single simplex:
+//! (twelve engine shots, [`crate::closure::axis_shots`], that decide force closure on the way;
+//! forces of σ = 1 come with them) rather than a single simplex:
 //! it holds the origin strictly inside exactly when the grasp is force closure (docs/method.md §2),
 //! its 64 facets are diagonal and well conditioned, and it respects the symmetry of symmetric grasps.
 //! A grasp that is not force closure is refused with the certificate of [`crate::closure`].
@@ -24,17 +25,13 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use nalgebra::Matrix6;
-
-use super::{BuildReport, BuildStop, Hierarchy, HierarchySettings, TraceRow};
-use crate::closure::force_closure;
-use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
+use super::{BuildReport, BuildStop, BuildTraceRow, Hierarchy, HierarchySettings};
+use crate::closure::{AxisShots, axis_shots};
+use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
-use crate::random::unit_wrench;
-use crate::ray_shooting::{RayShooting, RayShootingSettings};
-use crate::solution::{SolverError, Status};
-use crate::solver::{ForceDistributor, PreparedGrasp};
+use crate::sampling::unit_wrench;
+use crate::solution::SolverError;
 
 /// A facet in the build's queue, ordered by its certified gap.
 #[derive(Clone, Copy, PartialEq)]
@@ -133,76 +130,36 @@ impl Probes {
 /// magnitudes, budgets of 0.2–1 s).
 const ASSEMBLY_SHARE: f64 = 0.18;
 
-/// A point of `W` on an axis with its per-contact forces.
-type AxisPoint = ([f64; 6], Vec<[f64; 4]>);
+/// The twelve axis points `±e_k / σ*(±e_k)` (scaled coordinates), axis k's positive one first.
+type AxisPoints = [[f64; 6]; 12];
 
-/// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W`, with forces of
-/// σ = 1: axis k's positive point first.
-fn axis_points(set: &WrenchSet) -> Result<Vec<AxisPoint>, SolverError> {
-    let grasp = set.grasp();
-    let frame = *grasp.frame();
-    let first = RayShootingSettings {
-        tolerance: 1e-9,
-        ..Default::default()
-    };
-    // Near-degenerate grasps (a contact listed twice, issue 16) can break the first solve's
-    // dual-smoothed pricing; an axis point needs only feasible forces, so a solve that ends
-    // without any is retried with plain pricing, then also without the Newton polish at a looser
-    // tolerance, before the build gives up.
-    let retries = [
-        RayShootingSettings {
-            dual_smoothing: 0.0,
-            ..first
-        },
-        RayShootingSettings {
-            dual_smoothing: 0.0,
-            newton_gap: 0.0,
-            tolerance: 1e-6,
-            ..first
-        },
-    ];
-    let mut solver = RayShooting::new(first).prepare(grasp, set.magnitude())?;
-    let mut out = Vec::with_capacity(12);
-    for k in 0..12 {
-        let mut e = Wrench::zeros();
-        e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
-        let wrench = frame.to_grasp_units(&e);
-        let mut sol = solver.solve(&wrench)?;
-        for retry in &retries {
-            if sol.status == Status::Infeasible || sol.upper_bound.is_some() {
-                break;
-            }
-            sol = RayShooting::new(*retry)
-                .prepare(grasp, set.magnitude())?
-                .solve(&wrench)?;
+/// Certified gap of the twelve axis points.
+const AXIS_TOLERANCE: f64 = 1e-9;
+
+/// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W` (axis k's positive
+/// point first) and their forces of σ = 1, `m` per point, from [`axis_shots`], which decides force
+/// closure on the way: a grasp that is not is refused with its certificate (grasp units).
+fn axis_points(set: &WrenchSet) -> Result<(AxisPoints, Vec<[f64; 4]>), SolverError> {
+    match axis_shots(set, AXIS_TOLERANCE)? {
+        AxisShots::Closure { sigma, forces } => {
+            let points = std::array::from_fn(|j| {
+                let mut point = [0.0; 6];
+                let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+                point[j / 2] = sign / sigma[j];
+                point
+            });
+            // The build appends every support point's forces to this table; starting it at a
+            // power of two keeps its growth (and the structure's reported memory) what it was
+            // when the table was collected from an iterator.
+            let mut table = Vec::with_capacity(forces.len().next_power_of_two());
+            table.extend_from_slice(&forces);
+            Ok((points, table))
         }
-        let sigma = match (sol.status, sol.upper_bound) {
-            (Status::Infeasible, _) => {
-                return Err(SolverError::NotForceClosure {
-                    certificate: sol.certificate,
-                });
-            }
-            (_, Some(sigma)) if sigma > 0.0 && sigma.is_finite() && !sol.contacts.is_empty() => {
-                sigma
-            }
-            _ => {
-                return Err(SolverError::Backend(format!(
-                    "hierarchy: ray shooting along axis {} ended {} without forces",
-                    k / 2,
-                    sol.status
-                )));
-            }
-        };
-        let mut point = [0.0; 6];
-        point[k / 2] = e[k / 2] / sigma;
-        let forces = set
-            .to_scaled_forces(&sol.contacts)
-            .into_iter()
-            .map(|f| f.map(|x| x / sigma))
-            .collect();
-        out.push((point, forces));
+        AxisShots::NotClosure { certificate } => Err(SolverError::NotForceClosure {
+            certificate: certificate
+                .map(|u| set.grasp().frame().direction_to_grasp_units(&u).into()),
+        }),
     }
-    Ok(out)
 }
 
 /// Builds the hierarchy of `grasp` under `magnitude` (see the module docs).
@@ -225,23 +182,16 @@ pub fn build_observed(
     settings.validate()?;
     let epsilon = settings.epsilon_for(magnitude);
     let start = Instant::now();
-    let closure = force_closure(grasp)?;
-    if !closure.force_closure {
-        return Err(SolverError::NotForceClosure {
-            certificate: closure.certificate.map(Into::into),
-        });
-    }
     let set = WrenchSet::new(grasp, magnitude);
     let m = set.contact_count();
-    let axes = axis_points(&set)?;
+    let (axes, mut forces) = axis_points(&set)?;
     let tolerances = HullTolerances::default();
     let mut hull = Hull::cross_polytope(
-        std::array::from_fn(|k| axes[2 * k].0),
-        std::array::from_fn(|k| axes[2 * k + 1].0),
+        std::array::from_fn(|k| axes[2 * k]),
+        std::array::from_fn(|k| axes[2 * k + 1]),
         tolerances,
     )
     .map_err(|v| SolverError::Backend(format!("hierarchy: initial polytope: {v}")))?;
-    let mut forces: Vec<[f64; 4]> = axes.iter().flat_map(|(_, f)| f.iter().copied()).collect();
     observe(&hull);
 
     let mut support = SupportPoint::new(m);
@@ -259,7 +209,7 @@ pub fn build_observed(
         });
     }
     let mut probes = settings
-        .trace
+        .trace_build
         .then(|| Probes::new(settings.probes, &hull, 0x5eed));
     let mut trace = Vec::new();
     let mut refused = 0usize;
@@ -318,7 +268,7 @@ pub fn build_observed(
         }
         if let Some(probes) = probes.as_mut() {
             let (probe_worst, probe_median) = probes.update(&hull, &gap);
-            trace.push(TraceRow {
+            trace.push(BuildTraceRow {
                 insertions: hull.insertions().len(),
                 vertices: hull.points().len(),
                 facets: hull.live_count(),
@@ -363,21 +313,4 @@ fn estimated_memory(hull: &Hull, m: usize) -> usize {
     let leaves = hull.live_count() * (48 + 24 + 24 + 288 + 8);
     let points = hull.points().len() * (48 + 32 * m);
     all + leaves + points
-}
-
-/// The inverse of a facet's vertex matrix (the query's barycentric weights are `V⁻¹d`).
-pub(super) fn vertex_inverse(points: &[[f64; 6]], vertices: &[u32; 6]) -> Option<Matrix6<f64>> {
-    Matrix6::from_fn(|r, c| points[vertices[c] as usize][r]).try_inverse()
-}
-
-/// Crossed facet of `d` by a scan of live normals (build-time helper for the seed facets).
-pub(super) fn scan(normals: &[[f64; 6]], d: &[f64; 6]) -> u32 {
-    let mut best = (0u32, f64::NEG_INFINITY);
-    for (i, u) in normals.iter().enumerate() {
-        let g = dot(u, d);
-        if g > best.1 {
-            best = (i as u32, g);
-        }
-    }
-    best.0
 }

@@ -17,12 +17,12 @@
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
 
-use nalgebra::Vector4;
+use crate::model::Wrench;
 
 use super::{Hierarchy, Locator};
 use crate::hull::{NONE, dot};
 use crate::oracle::SupportOracle;
-use crate::verify::cone_violation;
+use crate::verify::verify_scaled;
 
 /// Weights down to `−WEIGHT · Σ|λ|` count as zero (they are clipped; the equilibrium check
 /// bounds what the clipping costs).
@@ -52,7 +52,7 @@ const CONE: f64 = 1e-10;
 pub struct Location {
     /// The leaf whose cone holds `d`.
     pub leaf: u32,
-    /// Its weights `λ = V⁻¹d` (non-negative up to [`WEIGHT`]).
+    /// Its weights `λ = V⁻¹d` (non-negative up to `WEIGHT`).
     pub weights: [f64; 6],
     /// Facets whose `uᵀd` was evaluated (seeds, children, neighbours, or every leaf).
     pub visited: u32,
@@ -151,12 +151,12 @@ impl Hierarchy {
 
     /// `argmax uᵀd` over every leaf.
     pub fn scan_leaves(&self, d: &[f64; 6]) -> u32 {
-        super::build::scan(&self.leaf_normals, d)
+        super::structure::scan(&self.leaf_normals, d)
     }
 
     /// The scan for many wrenches at once, as one product of the leaf normals (`n × 6`) with the
     /// wrenches (`6 × k`), blocked so that each normal is loaded once per block of
-    /// [`SCAN_BLOCK`] wrenches; `out[j] = argmax_F u_Fᵀd_j`.
+    /// `SCAN_BLOCK` wrenches; `out[j] = argmax_F u_Fᵀd_j`.
     pub fn scan_leaves_batch(&self, ds: &[[f64; 6]], out: &mut [u32]) {
         for (block, leaves) in ds.chunks(SCAN_BLOCK).zip(out.chunks_mut(SCAN_BLOCK)) {
             let mut best = [(0u32, f64::NEG_INFINITY); SCAN_BLOCK];
@@ -283,24 +283,9 @@ impl Hierarchy {
 
     /// σ of `forces` when they balance `d` to [`RESIDUAL`] inside every cone (to [`CONE`]).
     pub(super) fn checked_sigma(&self, d: &[f64; 6], forces: &[[f64; 4]]) -> Option<f64> {
-        let set = &self.set;
-        let mut resultant = nalgebra::Vector6::zeros();
-        for (c, f) in set.contacts().iter().zip(forces) {
-            resultant += c.map * Vector4::from(*f);
-        }
-        let dn = dot(d, d).sqrt();
-        let r = (resultant - nalgebra::Vector6::from(*d)).norm();
-        if !(r <= RESIDUAL * dn) {
-            return None;
-        }
-        let upper = set.sigma(forces);
-        let worst = set
-            .contacts()
-            .iter()
-            .zip(forces)
-            .map(|(c, f)| cone_violation(c.mu, c.mu_spin, f))
-            .fold(0.0, f64::max);
-        (worst <= CONE * upper && upper > 0.0).then_some(upper)
+        let check = verify_scaled(&self.set, &Wrench::from(*d), forces);
+        (check.residual <= RESIDUAL && check.cone_violation <= CONE && check.sigma > 0.0)
+            .then_some(check.sigma)
     }
 
     /// Certifies the answer of a located leaf for `d` (scaled): forces `Σ λ_j f^(j)` from the

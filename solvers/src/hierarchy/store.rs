@@ -26,7 +26,7 @@
 
 use std::path::Path;
 
-use super::{BuildReport, Hierarchy, HierarchySettings, StoredLeaf};
+use super::{BuildReport, Hierarchy, HierarchySettings, StoredLeaf, Tables};
 use crate::io::one_line;
 use crate::model::{Grasp, Magnitude};
 use crate::oracle::{SupportOracle, WrenchSet};
@@ -371,7 +371,7 @@ impl Hierarchy {
         if r.at != r.data.len() {
             return Err(corrupt("unread bytes after the tables".into()));
         }
-        Hierarchy::from_tables(
+        Hierarchy::from_tables(Tables {
             set,
             settings,
             points,
@@ -382,7 +382,7 @@ impl Hierarchy {
             roots,
             leaves,
             report,
-        )
+        })
         .map_err(corrupt)
     }
 

@@ -1,7 +1,7 @@
 //! The ray-shooting engine: revised simplex with column generation over the points of any
 //! [`SupportOracle`], as one free function, [`shoot`], over a borrowed [`Workspace`].
 //!
-//! This is the in-place tier under [`RayShootingPrepared`](super::RayShootingPrepared), the seam
+//! This is the in-place tier under [`RayShootingPrepared`](crate::ray_shooting::RayShootingPrepared), the seam
 //! the polytope hierarchy and any other caller reuse (parry's GJK and ray casts over any support
 //! map are the pattern). The wrench comes in scaled coordinates; the caller says where to
 //! [`Start`]; the engine reports how it ended as data ([`Termination`], argmin's style) with the
@@ -38,7 +38,7 @@
 //!   at once.
 //! * **Pricing** is dual-smoothed (Wentges 1997): the oracle is first called between `u` and the
 //!   dual point of the best lower bound, and that support point enters if it improves on the basis.
-//! * **Newton polish** ([`super::newton`]): once the gap is below `newton_gap`, for oracles with a
+//! * **Newton polish** ([`newton`]): once the gap is below `newton_gap`, for oracles with a
 //!   contact structure, the dual KKT system is solved from the best dual point and the roles the
 //!   basis' forces name; its forces, when accepted, are the answer.
 //! * **Infeasibility certificates.** With artificial weight left near a Big-M optimum, the
@@ -46,22 +46,30 @@
 //!   the polar of the wrench cone is curved there — the hyperplane `u_Iᵀw = 0` passes through the
 //!   basis' real points, which sit on the far boundary of the set — and that is what ran solves on
 //!   grasps that are not force closure into the iteration limit. So the engine finishes the
-//!   certificate by Newton instead ([`newton::certify_infeasible`]: the contacts near their polar
+//!   certificate by Newton instead ([`infeasible::certify_infeasible`]: the contacts near their polar
 //!   boundary held on it, the remaining artificial columns as normalizations, or for a
 //!   lower-dimensional set a projection onto the complement of its span), a few attempts as the
 //!   Big-M gap closes. Every certificate is checked through the oracle before it is reported.
 
-use std::cell::Cell;
-use std::time::Instant;
-
 use nalgebra::{Matrix6, Vector6};
 
-use super::RayShootingSettings;
-use super::basis::{Basis, check_point};
-use super::newton::{self, ContactRole};
 use crate::model::Wrench;
 use crate::oracle::{DualBound, SupportOracle, SupportPoint, WrenchSet};
-use crate::solution::{SolverError, TraceRow};
+use crate::solution::{Solution, SolverError, Status};
+use crate::verify::verify_scaled;
+use basis::check_point;
+use newton::ContactRole;
+
+mod basis;
+mod cholesky6;
+pub mod infeasible;
+pub mod newton;
+mod observe;
+mod settings;
+
+pub use basis::{Basis, POINT_TOLERANCE};
+pub use observe::{Counted, Observer, Progress, TraceRecorder};
+pub use settings::EngineSettings;
 
 /// Relative tolerances of the engine (scaled wrench coordinates, weights relative to Σ|λ|).
 const FEASIBILITY: f64 = 1e-12;
@@ -138,7 +146,7 @@ pub enum Termination {
     Stalled,
     /// No forces balance the wrench: `direction` (scaled coordinates) has `h(u) ≈ 0 < uᵀd`, as
     /// [`DualBound::proves_infeasible`] states it, checked through the oracle before it is
-    /// reported (the engine aims at [`INFEASIBLE`](super::newton::INFEASIBLE), far stricter:
+    /// reported (the engine aims at [`INFEASIBLE`](infeasible::INFEASIBLE), far stricter:
     /// exact certificates have `h(u) = 0` to rounding).
     Infeasible {
         /// The certificate direction.
@@ -174,120 +182,37 @@ impl Report {
             _ => None,
         }
     }
-}
 
-/// The state after one iteration, as an [`Observer`] sees it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    /// Iterations so far.
-    pub iterations: usize,
-    /// Oracle calls so far.
-    pub oracle_calls: usize,
-    /// Best certified lower bound so far (0 while none).
-    pub lower_bound: f64,
-    /// The current basis' upper bound `Σ λ_j` (`None` while artificial columns carry weight or
-    /// the basis cone does not hold `d`).
-    pub upper_bound: Option<f64>,
-}
-
-/// Sees every iteration of a solve: traces, logs, convergence curves.
-pub trait Observer {
-    /// Called after each iteration (and once at the end).
-    fn observe(&mut self, progress: &Progress);
-}
-
-/// No observer: costs nothing.
-impl Observer for () {
-    #[inline]
-    fn observe(&mut self, _: &Progress) {}
-}
-
-/// An observer that records a [`TraceRow`] per iteration, timed from its creation.
-#[derive(Debug)]
-pub struct TraceRecorder<'a> {
-    rows: &'a mut Vec<TraceRow>,
-    start: Instant,
-}
-
-impl<'a> TraceRecorder<'a> {
-    /// Records into `rows` (cleared first), timing from now.
-    pub fn new(rows: &'a mut Vec<TraceRow>) -> TraceRecorder<'a> {
-        rows.clear();
-        TraceRecorder {
-            rows,
-            start: Instant::now(),
+    /// Writes this report over what `out` already holds (the caller resets it, or keeps fields
+    /// of its own such as a hierarchy's facets visited): the status its termination means, its
+    /// iterations, its oracle calls added, the certified bounds, an infeasibility certificate,
+    /// and `forces` (the workspace's answer, scaled) in grasp units when it has an upper bound.
+    pub fn write_into(&self, set: &WrenchSet, forces: &[[f64; 4]], out: &mut Solution) {
+        out.status = match self.termination {
+            Termination::GapReached => Status::Solved,
+            Termination::IterationLimit => Status::IterationLimit,
+            Termination::Stalled => Status::Stalled,
+            Termination::Infeasible { .. } => Status::Infeasible,
+            Termination::NumericalFailure => Status::NumericalFailure,
+        };
+        out.iterations = self.iterations;
+        out.oracle_calls += self.oracle_calls;
+        if self.lower_bound > 0.0 || self.upper_bound == Some(0.0) {
+            out.lower_bound = Some(self.lower_bound);
         }
-    }
-}
-
-impl Observer for TraceRecorder<'_> {
-    fn observe(&mut self, p: &Progress) {
-        self.rows.push(TraceRow {
-            iteration: p.iterations,
-            oracle_calls: p.oracle_calls,
-            lower_bound: p.lower_bound,
-            upper_bound: p.upper_bound,
-            gap: p
-                .upper_bound
-                .filter(|_| p.lower_bound > 0.0)
-                .map(|u| u / p.lower_bound - 1.0),
-            time_us: self.start.elapsed().as_secs_f64() * 1e6,
-        });
-    }
-}
-
-/// An oracle that counts its calls (support points and support values alike).
-pub struct Counted<'a, O: ?Sized> {
-    oracle: &'a O,
-    calls: Cell<usize>,
-}
-
-impl<'a, O: SupportOracle + ?Sized> Counted<'a, O> {
-    /// Wraps `oracle` with a zero count.
-    pub fn new(oracle: &'a O) -> Counted<'a, O> {
-        Counted {
-            oracle,
-            calls: Cell::new(0),
+        if let Termination::Infeasible { direction } = self.termination {
+            out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&direction));
         }
-    }
-
-    /// Calls so far.
-    pub fn calls(&self) -> usize {
-        self.calls.get()
-    }
-}
-
-impl<O: SupportOracle + ?Sized> SupportOracle for Counted<'_, O> {
-    fn contact_count(&self) -> usize {
-        self.oracle.contact_count()
-    }
-    fn support_value(&self, u: &Wrench) -> f64 {
-        self.calls.set(self.calls.get() + 1);
-        self.oracle.support_value(u)
-    }
-    fn support(&self, u: &Wrench, out: &mut SupportPoint) {
-        self.calls.set(self.calls.get() + 1);
-        self.oracle.support(u, out)
-    }
-    fn resultant(&self, forces: &[[f64; 4]]) -> Wrench {
-        self.oracle.resultant(forces)
-    }
-    fn sigma(&self, forces: &[[f64; 4]]) -> f64 {
-        self.oracle.sigma(forces)
-    }
-    fn cone_violation(&self, forces: &[[f64; 4]]) -> f64 {
-        self.oracle.cone_violation(forces)
-    }
-    fn fingerprint(&self) -> u64 {
-        self.oracle.fingerprint()
-    }
-    fn as_wrench_set(&self) -> Option<&WrenchSet> {
-        self.oracle.as_wrench_set()
+        if let Some(sigma) = self.upper_bound {
+            out.sigma = Some(sigma);
+            out.upper_bound = Some(sigma);
+            set.write_contact_forces(forces, &mut out.contacts);
+        }
     }
 }
 
 /// How the inner loops ended; `ColdRestart` never leaves this module.
-enum Outcome {
+enum LoopEnd {
     Converged,
     IterationLimit,
     Stalled,
@@ -318,6 +243,7 @@ pub struct Workspace {
     best_dual: Wrench,
     infeasible: Option<Wrench>,
     newton: newton::Workspace,
+    certificate: infeasible::Scratch,
     roles: Vec<ContactRole>,
     newton_attempts: usize,
     certificate_attempts: usize,
@@ -356,6 +282,7 @@ impl Workspace {
             best_dual: Wrench::zeros(),
             infeasible: None,
             newton: newton::Workspace::new(m),
+            certificate: infeasible::Scratch::new(m),
             roles: vec![ContactRole::Idle; m],
             newton_attempts: 0,
             certificate_attempts: 0,
@@ -417,7 +344,7 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
     oracle: &O,
     d: &Wrench,
     start: Start<'_>,
-    settings: &RayShootingSettings,
+    settings: &EngineSettings,
     ws: &mut Workspace,
     observer: &mut V,
 ) -> Result<Report, SolverError> {
@@ -478,15 +405,15 @@ pub fn shoot<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
     }
     let outcome = ws.solve(&counted, settings, d, start, observer);
     let termination = match outcome {
-        Outcome::Converged => Termination::GapReached,
-        Outcome::IterationLimit => Termination::IterationLimit,
-        Outcome::Stalled => Termination::Stalled,
+        LoopEnd::Converged => Termination::GapReached,
+        LoopEnd::IterationLimit => Termination::IterationLimit,
+        LoopEnd::Stalled => Termination::Stalled,
         // Every certificate is re-checked here, whichever path produced it, on the project's
         // one stated scale.
-        Outcome::Infeasible(u) if DualBound::of(&counted, &u, d).proves_infeasible() => {
+        LoopEnd::Infeasible(u) if DualBound::of(&counted, &u, d).proves_infeasible() => {
             Termination::Infeasible { direction: u }
         }
-        Outcome::Infeasible(_) | Outcome::Numerical | Outcome::ColdRestart => {
+        LoopEnd::Infeasible(_) | LoopEnd::Numerical | LoopEnd::ColdRestart => {
             Termination::NumericalFailure
         }
     };
@@ -544,11 +471,11 @@ impl Workspace {
     fn solve<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         start: Start<'_>,
         observer: &mut V,
-    ) -> Outcome {
+    ) -> LoopEnd {
         self.iterations = 0;
         self.infeasible = None;
         self.newton_attempts = 0;
@@ -611,7 +538,7 @@ impl Workspace {
             // The previous query's wrench is in the basis cone; without one, the cone's axis is.
             let anchor = anchor.unwrap_or_else(|| self.cols * Vector6::repeat(1.0));
             match self.dual_phase(oracle, settings, d, anchor, observer) {
-                Some(Outcome::Numerical | Outcome::ColdRestart) => {
+                Some(LoopEnd::Numerical | LoopEnd::ColdRestart) => {
                     // The warm basis was unusable: start again from the artificial basis.
                     self.load_artificial(d, settings.big_m);
                 }
@@ -623,7 +550,7 @@ impl Workspace {
     }
 
     /// Tries to finish an infeasibility certificate from the phase-one direction of the current
-    /// basis ([`newton::certify_infeasible`]), the artificial columns still in it as
+    /// basis ([`infeasible::certify_infeasible`]), the artificial columns still in it as
     /// normalizations.
     fn try_certificate<O: SupportOracle + ?Sized>(
         &mut self,
@@ -642,8 +569,14 @@ impl Workspace {
                 q += 1;
             }
         }
-        let u =
-            newton::certify_infeasible(oracle, d, &u0, &normalizers[..q], 16, &mut self.newton)?;
+        let u = infeasible::certify_infeasible(
+            oracle,
+            d,
+            &u0,
+            &normalizers[..q],
+            16,
+            &mut self.certificate,
+        )?;
         self.iterations += 1;
         Some(u)
     }
@@ -652,7 +585,7 @@ impl Workspace {
     fn try_polish<O: SupportOracle + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
     ) -> Option<f64> {
         let set = oracle.as_wrench_set()?;
@@ -751,10 +684,8 @@ impl Workspace {
     /// Whether the answer's forces balance `d` to [`ANSWER_RESIDUAL`] and lie in the cones to
     /// [`ANSWER_CONE`] (relative to their σ), recomputed through the oracle from the forces alone.
     fn answer_is_balanced<O: SupportOracle + ?Sized>(&self, oracle: &O, d: &Wrench) -> bool {
-        let forces = self.forces();
-        let residual = (oracle.resultant(forces) - d).norm();
-        residual <= ANSWER_RESIDUAL * d.norm()
-            && oracle.cone_violation(forces) <= ANSWER_CONE * oracle.sigma(forces)
+        let check = verify_scaled(oracle, d, self.forces());
+        check.residual <= ANSWER_RESIDUAL && check.cone_violation <= ANSWER_CONE
     }
 
     /// Whether the basis' answer certifies the gap, judged on what will be reported: σ of the
@@ -891,11 +822,11 @@ impl Workspace {
     fn dual_phase<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         anchor: Wrench,
         observer: &mut V,
-    ) -> Option<Outcome> {
+    ) -> Option<LoopEnd> {
         // Walk the segment from the anchor (a point the basis cone holds) to d: the row to leave
         // is the first weight to reach zero along the way, so each pivot crosses one facet of the
         // path — the parametric right-hand-side rule of the dual simplex.
@@ -907,10 +838,10 @@ impl Workspace {
                 return None;
             }
             if self.iterations - first >= DUAL_PIVOTS {
-                return Some(Outcome::ColdRestart);
+                return Some(LoopEnd::ColdRestart);
             }
             if self.iterations >= settings.max_iterations {
-                return Some(Outcome::IterationLimit);
+                return Some(LoopEnd::IterationLimit);
             }
             let at_anchor = self.binv * anchor;
             let mut r = 0;
@@ -930,7 +861,7 @@ impl Workspace {
             let rho: Wrench = self.binv.row(r).transpose();
             let level = self.price(oracle, &u, d);
             if let Some(cert) = self.infeasible {
-                return Some(Outcome::Infeasible(cert));
+                return Some(LoopEnd::Infeasible(cert));
             }
             observer.observe(&self.progress(oracle, None));
             // The best-priced point enters if it lies on d's side of the ridge (α_r < 0): it is
@@ -944,10 +875,10 @@ impl Workspace {
             }
             let alpha = self.binv * self.support.wrench;
             if !(alpha[r] < -PIVOT * alpha.amax()) {
-                return Some(Outcome::Numerical);
+                return Some(LoopEnd::Numerical);
             }
             if !self.pivot(r, &alpha, d, settings.refactor_every) {
-                return Some(Outcome::Numerical);
+                return Some(LoopEnd::Numerical);
             }
         }
     }
@@ -960,12 +891,12 @@ impl Workspace {
     fn rotate_about_ridge<O: SupportOracle + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         u: &Wrench,
         rho: &Wrench,
         level: f64,
-    ) -> Option<Outcome> {
+    ) -> Option<LoopEnd> {
         let (u, rho) = (*u, *rho);
         let mut lo = 0.0;
         let mut t = 1.0;
@@ -973,14 +904,14 @@ impl Workspace {
         let mut doublings = 0;
         while value <= 0.0 {
             if let Some(cert) = self.infeasible {
-                return Some(Outcome::Infeasible(cert));
+                return Some(LoopEnd::Infeasible(cert));
             }
             lo = t;
             t *= 4.0;
             doublings += 1;
             if doublings > 30 {
                 // h(u − tρ) stays bounded while dᵀ(u − tρ) grows without bound.
-                return Some(Outcome::Infeasible(u - rho * t));
+                return Some(LoopEnd::Infeasible(u - rho * t));
             }
             value = self.price(oracle, &(u - rho * t), d) - level;
         }
@@ -1022,10 +953,10 @@ impl Workspace {
     fn primal_phase<O: SupportOracle + ?Sized, V: Observer + ?Sized>(
         &mut self,
         oracle: &Counted<O>,
-        settings: &RayShootingSettings,
+        settings: &EngineSettings,
         d: &Wrench,
         observer: &mut V,
-    ) -> Outcome {
+    ) -> LoopEnd {
         // Stall detection: degenerate pivots (θ = 0) at the limit of rounding can revisit bases
         // without changing either bound.
         let mut best = (f64::INFINITY, 0.0);
@@ -1064,7 +995,7 @@ impl Workspace {
                 h = self.price(oracle, &u, d);
             }
             if let Some(cert) = self.infeasible {
-                return Outcome::Infeasible(cert);
+                return LoopEnd::Infeasible(cert);
             }
             let upper = (!artificial).then(|| self.real_weight());
             if let Some(up) = upper
@@ -1073,7 +1004,7 @@ impl Workspace {
                 && self.confirm(oracle, d, settings.tolerance)
             {
                 observer.observe(&self.progress(oracle, upper));
-                return Outcome::Converged;
+                return LoopEnd::Converged;
             }
             // Close enough for Newton: polish the dual (and with it the forces); twice at most,
             // the second time from a basis ten times closer.
@@ -1088,18 +1019,18 @@ impl Workspace {
                 && let Some(sigma) = self.try_polish(oracle, settings, d)
             {
                 observer.observe(&self.progress(oracle, Some(sigma)));
-                return Outcome::Converged;
+                return LoopEnd::Converged;
             }
             observer.observe(&self.progress(oracle, upper));
             if self.iterations >= settings.max_iterations {
-                return Outcome::IterationLimit;
+                return LoopEnd::IterationLimit;
             }
             if let Some(up) = upper {
                 let progress = up < best.0 * (1.0 - 1e-15) || self.lower > best.1 * (1.0 + 1e-15);
                 best = (best.0.min(up), best.1.max(self.lower));
                 since_progress = if progress { 0 } else { since_progress + 1 };
                 if since_progress >= STALL_PIVOTS {
-                    restart_or!(Outcome::Stalled);
+                    restart_or!(LoopEnd::Stalled);
                 }
             }
             // Artificial weight near a Big-M optimum: the phase-one direction approaches an
@@ -1109,13 +1040,13 @@ impl Workspace {
                 && h <= 1.0 + CERTIFICATE_GAP * 0.1f64.powi(self.certificate_attempts as i32)
                 && let Some(u) = self.try_certificate(oracle, d)
             {
-                return Outcome::Infeasible(u);
+                return LoopEnd::Infeasible(u);
             }
             // Reduced cost of the support point: 1 − h (its cost is 1, its price uᵀs = h).
             if h <= 1.0 + settings.tolerance * 1e-3 {
                 if !artificial {
                     // Nothing improves yet the gap is open: rounding has the last word.
-                    return Outcome::Stalled;
+                    return LoopEnd::Stalled;
                 }
                 // Artificial weight left at a Big-M optimum: infeasible, or M too small.
                 let phase_one: Vector6<f64> =
@@ -1124,15 +1055,15 @@ impl Workspace {
                 let hi = self.price(oracle, &ui, d);
                 let uid = ui.dot(d);
                 if self.infeasible.is_some()
-                    || (uid > 0.0 && hi <= newton::INFEASIBLE * uid / d.norm())
+                    || (uid > 0.0 && hi <= infeasible::INFEASIBLE * uid / d.norm())
                 {
-                    return Outcome::Infeasible(ui);
+                    return LoopEnd::Infeasible(ui);
                 }
                 if let Some(u) = self.try_certificate(oracle, d) {
-                    return Outcome::Infeasible(u);
+                    return LoopEnd::Infeasible(u);
                 }
                 if self.cost.max() > 1e15 {
-                    return Outcome::Numerical;
+                    return LoopEnd::Numerical;
                 }
                 for j in 0..6 {
                     if self.artificial[j] {
@@ -1144,10 +1075,10 @@ impl Workspace {
             }
             let alpha = self.binv * self.support.wrench;
             let Some(r) = ratio_test(&self.lambda, &alpha) else {
-                restart_or!(Outcome::Numerical);
+                restart_or!(LoopEnd::Numerical);
             };
             if !self.pivot(r, &alpha, d, settings.refactor_every) {
-                restart_or!(Outcome::Numerical);
+                restart_or!(LoopEnd::Numerical);
             }
         }
     }
