@@ -14,7 +14,7 @@
 //! The accepted range is stated, not implied: a non-zero wrench whose scaled largest component is
 //! outside [`WRENCH_RANGE`] is an error, since its forces would leave the normal range of `f64`
 //! (subnormal forces lose the digits `verify` checks; forces near `f64::MAX` overflow σ). Every
-//! answer then passes [`Solution::seal`], which makes a `solved` status with a NaN or infinite σ,
+//! answer then passes `Solution::seal`, which makes a `solved` status with a NaN or infinite σ,
 //! bound or force impossible.
 
 use crate::model::Wrench;
