@@ -125,6 +125,29 @@ struct Refinement {
     inverse: nalgebra::Matrix6<f64>,
 }
 
+impl Refinement {
+    /// Cold ray shooting, which needs nothing from the structure: the answer to a query the
+    /// structure cannot certify, or whose refinement from the located facet stalls.
+    fn cold<V: Observer + ?Sized>(
+        &mut self,
+        set: &WrenchSet,
+        d: &Wrench,
+        observer: &mut V,
+        out: &mut Solution,
+    ) -> Result<(), SolverError> {
+        let report = engine::shoot(
+            set,
+            d,
+            Start::Cold,
+            &self.settings,
+            &mut self.engine,
+            observer,
+        )?;
+        report.write_into(set, self.engine.forces(), out);
+        Ok(())
+    }
+}
+
 /// A grasp prepared with a hierarchy: the shared structure, a query workspace, the refinement's
 /// scratch, and the previous answer's facet (trajectory mode). After the first query, a query
 /// allocates nothing.
@@ -321,15 +344,7 @@ impl HierarchyPrepared {
             // which needs nothing from it.
             self.counters.fallbacks += 1;
             self.last_leaf = None;
-            let report = engine::shoot(
-                set,
-                &d,
-                Start::Cold,
-                &self.refinement.settings,
-                &mut self.refinement.engine,
-                observer,
-            )?;
-            report.write_into(set, self.refinement.engine.forces(), out);
+            self.refinement.cold(set, &d, observer, out)?;
             out.set_time(start.elapsed());
             return Ok(());
         };
@@ -394,15 +409,7 @@ impl HierarchyPrepared {
             out.facets_visited = visited;
             out.located_gap = located;
             out.oracle_calls = calls;
-            let report = engine::shoot(
-                set,
-                &d,
-                Start::Cold,
-                &self.refinement.settings,
-                &mut self.refinement.engine,
-                observer,
-            )?;
-            report.write_into(set, self.refinement.engine.forces(), out);
+            self.refinement.cold(set, &d, observer, out)?;
         }
         if let (Some(lo), Some(up)) = (out.lower_bound, out.upper_bound)
             && lower > lo
