@@ -13,7 +13,7 @@
 //!   (rows 0–5, whose right-hand side is the per-wrench data) followed by one row per component a
 //!   contact cannot transmit (tangential force of a frictionless contact, spin of a hard finger),
 //!   so that no cone coefficient is ever divided by zero.
-//! * [`Outcome`]: clarabel's status, read as what it claims; the solvers turn a claim into a
+//! * [`ClarabelClaim`]: clarabel's status, read as what it claims; the solvers turn a claim into a
 //!   [`Status`](crate::Status) only through a certificate they check themselves.
 //! * [`Clarabel::solve_certified`]: one solve and what its equilibrium multipliers certify through
 //!   the exact oracle (the certified lower bound, or a checked infeasibility direction), the part
@@ -211,8 +211,8 @@ impl Clarabel {
     }
 
     /// What the last solve claims.
-    pub fn outcome(&self) -> Outcome {
-        Outcome::from(self.solver.solution.status)
+    pub fn outcome(&self) -> ClarabelClaim {
+        ClarabelClaim::from(self.solver.solution.status)
     }
 
     /// Primal variables of the last solve.
@@ -256,7 +256,7 @@ impl Clarabel {
         unit: &Wrench,
         scale: f64,
         out: &mut Solution,
-    ) -> Result<Option<(Outcome, Option<f64>)>, SolverError> {
+    ) -> Result<Option<(ClarabelClaim, Option<f64>)>, SolverError> {
         self.solve_with_rhs(unit)?;
         let claim = self.outcome();
         out.reset(Status::NumericalFailure);
@@ -267,7 +267,7 @@ impl Clarabel {
         let lower = bound.lower_bound();
         out.lower_bound = lower.map(|lo| lo * scale);
         match claim {
-            Outcome::PrimalInfeasible => {
+            ClarabelClaim::PrimalInfeasible => {
                 if bound.proves_infeasible() {
                     out.status = Status::Infeasible;
                     out.lower_bound = None;
@@ -275,7 +275,7 @@ impl Clarabel {
                 }
                 Ok(None)
             }
-            Outcome::DualInfeasible => Ok(None),
+            ClarabelClaim::DualInfeasible => Ok(None),
             _ => Ok(Some((claim, lower))),
         }
     }
@@ -319,7 +319,7 @@ pub(crate) fn solve_scaled<S: UnitSolve>(
 
 /// clarabel's status, read as the claim it makes (not yet a [`Status`](crate::Status)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Outcome {
+pub(crate) enum ClarabelClaim {
     /// Optimal to the tolerances.
     Solved,
     /// Optimal to clarabel's reduced tolerances.
@@ -334,19 +334,19 @@ pub(crate) enum Outcome {
     Failed,
 }
 
-impl From<SolverStatus> for Outcome {
-    fn from(status: SolverStatus) -> Outcome {
+impl From<SolverStatus> for ClarabelClaim {
+    fn from(status: SolverStatus) -> ClarabelClaim {
         match status {
-            SolverStatus::Solved => Outcome::Solved,
-            SolverStatus::AlmostSolved => Outcome::AlmostSolved,
+            SolverStatus::Solved => ClarabelClaim::Solved,
+            SolverStatus::AlmostSolved => ClarabelClaim::AlmostSolved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Outcome::PrimalInfeasible
+                ClarabelClaim::PrimalInfeasible
             }
             SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => {
-                Outcome::DualInfeasible
+                ClarabelClaim::DualInfeasible
             }
-            SolverStatus::MaxIterations | SolverStatus::MaxTime => Outcome::IterationLimit,
-            _ => Outcome::Failed,
+            SolverStatus::MaxIterations | SolverStatus::MaxTime => ClarabelClaim::IterationLimit,
+            _ => ClarabelClaim::Failed,
         }
     }
 }
@@ -609,19 +609,19 @@ mod tests {
     fn every_clarabel_status_is_read_as_a_claim() {
         use SolverStatus::*;
         for (status, claim) in [
-            (Solved, Outcome::Solved),
-            (AlmostSolved, Outcome::AlmostSolved),
-            (PrimalInfeasible, Outcome::PrimalInfeasible),
-            (AlmostPrimalInfeasible, Outcome::PrimalInfeasible),
-            (DualInfeasible, Outcome::DualInfeasible),
-            (AlmostDualInfeasible, Outcome::DualInfeasible),
-            (MaxIterations, Outcome::IterationLimit),
-            (MaxTime, Outcome::IterationLimit),
-            (NumericalError, Outcome::Failed),
-            (InsufficientProgress, Outcome::Failed),
-            (Unsolved, Outcome::Failed),
+            (Solved, ClarabelClaim::Solved),
+            (AlmostSolved, ClarabelClaim::AlmostSolved),
+            (PrimalInfeasible, ClarabelClaim::PrimalInfeasible),
+            (AlmostPrimalInfeasible, ClarabelClaim::PrimalInfeasible),
+            (DualInfeasible, ClarabelClaim::DualInfeasible),
+            (AlmostDualInfeasible, ClarabelClaim::DualInfeasible),
+            (MaxIterations, ClarabelClaim::IterationLimit),
+            (MaxTime, ClarabelClaim::IterationLimit),
+            (NumericalError, ClarabelClaim::Failed),
+            (InsufficientProgress, ClarabelClaim::Failed),
+            (Unsolved, ClarabelClaim::Failed),
         ] {
-            assert_eq!(Outcome::from(status), claim, "{status:?}");
+            assert_eq!(ClarabelClaim::from(status), claim, "{status:?}");
         }
     }
 

@@ -45,6 +45,11 @@ use serde::{Deserialize, Serialize};
 /// A wrench `[fx, fy, fz, τx, τy, τz]` (force, then torque), or a direction in wrench space.
 pub type Wrench = Vector6<f64>;
 
+/// A wrench in the scaled coordinates of [`WrenchFrame`] (torques about the contact centroid,
+/// divided by the grasp's size), as a plain array: what the hierarchy's locators and certificates
+/// take. A caller's wrench becomes one through `WrenchSet::scale_wrench`.
+pub type ScaledWrench = [f64; 6];
+
 /// The 6×4 map from one contact's force components to the object wrench.
 pub type ContactMap = SMatrix<f64, 6, 4>;
 

@@ -70,7 +70,7 @@ use clarabel::solver::DefaultSettings;
 use serde::{Deserialize, Serialize};
 
 use crate::clarabel_backend::{
-    self, Accuracy, Clarabel, Layout, Outcome, Problem, UnitSolve, solve_scaled,
+    self, Accuracy, Clarabel, ClarabelClaim, Layout, Problem, UnitSolve, solve_scaled,
 };
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::WrenchSet;
@@ -207,7 +207,7 @@ impl UnitSolve for SocpPrepared {
             Status::Solved
         } else {
             match claim {
-                Outcome::IterationLimit => Status::IterationLimit,
+                ClarabelClaim::IterationLimit => Status::IterationLimit,
                 // A claimed optimum (or a stalled iterate) whose certificate falls short of the
                 // stated accuracy is still an answer if its forces are usable; its σ and lower
                 // bound say how far apart they are.

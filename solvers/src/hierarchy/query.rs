@@ -17,7 +17,7 @@
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
 
-use crate::model::Wrench;
+use crate::model::{ScaledWrench, Wrench};
 
 use super::{Hierarchy, Locator};
 use crate::hull::{NONE, dot};
@@ -94,7 +94,7 @@ impl QueryWorkspace {
 impl Hierarchy {
     /// `V⁻¹d` for a leaf.
     #[inline]
-    fn weights(&self, leaf: u32, d: &[f64; 6]) -> [f64; 6] {
+    fn weights(&self, leaf: u32, d: &ScaledWrench) -> [f64; 6] {
         let inv = &self.leaf_inverse[leaf as usize];
         std::array::from_fn(|r| {
             let row: &[f64; 6] = inv[6 * r..6 * r + 6].try_into().expect("six entries");
@@ -104,7 +104,7 @@ impl Hierarchy {
 
     /// Greedy ascent of `uᵀd` over leaf adjacency from `leaf`.
     #[inline]
-    fn climb(&self, d: &[f64; 6], mut leaf: u32, visited: &mut u32) -> u32 {
+    fn climb(&self, d: &ScaledWrench, mut leaf: u32, visited: &mut u32) -> u32 {
         let d32 = d.map(|x| x as f32);
         let walk = &self.leaf_walk;
         let mut here = dot32(&walk[leaf as usize].normal, &d32);
@@ -126,7 +126,7 @@ impl Hierarchy {
 
     /// Plateau-aware finish: steps across the ridge opposite the most negative weight until the
     /// leaf's cone holds `d`; `None` after [`PLATEAU_STEPS`].
-    fn settle(&self, d: &[f64; 6], mut leaf: u32, steps: &mut u32) -> Option<(u32, [f64; 6])> {
+    fn settle(&self, d: &ScaledWrench, mut leaf: u32, steps: &mut u32) -> Option<(u32, [f64; 6])> {
         loop {
             let w = self.weights(leaf, d);
             let scale: f64 = w.iter().map(|x| x.abs()).sum();
@@ -150,7 +150,7 @@ impl Hierarchy {
     }
 
     /// `argmax uᵀd` over every leaf.
-    pub fn scan_leaves(&self, d: &[f64; 6]) -> u32 {
+    pub fn scan_leaves(&self, d: &ScaledWrench) -> u32 {
         super::structure::scan(&self.leaf_normals, d)
     }
 
@@ -175,7 +175,7 @@ impl Hierarchy {
     }
 
     /// The paper's descent: from the roots, the best child at every level, to a leaf.
-    pub fn descend(&self, d: &[f64; 6], visited: &mut u32) -> u32 {
+    pub fn descend(&self, d: &ScaledWrench, visited: &mut u32) -> u32 {
         let mut best = (0u32, f64::NEG_INFINITY);
         for id in 0..self.roots {
             let g = dot(&self.facet_normals[id as usize], d);
@@ -204,7 +204,7 @@ impl Hierarchy {
     }
 
     /// The best seed leaf for `d`.
-    fn best_seed(&self, d: &[f64; 6], visited: &mut u32) -> u32 {
+    fn best_seed(&self, d: &ScaledWrench, visited: &mut u32) -> u32 {
         let d32 = d.map(|x| x as f32);
         let mut best = (self.seeds[0], f32::NEG_INFINITY);
         for (&s, u) in self.seeds.iter().zip(&self.seed_normals) {
@@ -220,13 +220,18 @@ impl Hierarchy {
     /// Locates the leaf whose cone holds `d` (scaled coordinates) with `locator`; a walk starts
     /// from `start` when given (the previous answer's leaf along a trajectory). `None` only when
     /// even a scan followed by plateau steps finds no such leaf — a defect of the structure.
-    pub fn locate(&self, d: &[f64; 6], locator: Locator, start: Option<u32>) -> Option<Location> {
+    pub fn locate(
+        &self,
+        d: &ScaledWrench,
+        locator: Locator,
+        start: Option<u32>,
+    ) -> Option<Location> {
         let (leaf, visited) = self.first_guess(d, locator, start);
         self.finish_location(d, leaf, visited, locator == Locator::Scan)
     }
 
     /// The locator's leaf before the plateau-aware finish, and the facets it visited.
-    fn first_guess(&self, d: &[f64; 6], locator: Locator, start: Option<u32>) -> (u32, u32) {
+    fn first_guess(&self, d: &ScaledWrench, locator: Locator, start: Option<u32>) -> (u32, u32) {
         let mut visited = 0;
         let leaf = match (locator, start) {
             (Locator::Scan, _) => {
@@ -253,7 +258,7 @@ impl Hierarchy {
     /// leaf when the plateau steps run out.
     pub(super) fn finish_location(
         &self,
-        d: &[f64; 6],
+        d: &ScaledWrench,
         leaf: u32,
         mut visited: u32,
         scanned: bool,
@@ -282,7 +287,7 @@ impl Hierarchy {
     }
 
     /// σ of `forces` when they balance `d` to [`RESIDUAL`] inside every cone (to [`CONE`]).
-    pub(super) fn checked_sigma(&self, d: &[f64; 6], forces: &[[f64; 4]]) -> Option<f64> {
+    pub(super) fn checked_sigma(&self, d: &ScaledWrench, forces: &[[f64; 4]]) -> Option<f64> {
         let check = verify_scaled(&self.set, &Wrench::from(*d), forces);
         (check.residual <= RESIDUAL && check.cone_violation <= CONE && check.sigma > 0.0)
             .then_some(check.sigma)
@@ -294,7 +299,7 @@ impl Hierarchy {
     /// `None` when a check fails.
     pub fn certify(
         &self,
-        d: &[f64; 6],
+        d: &ScaledWrench,
         location: &Location,
         ws: &mut QueryWorkspace,
     ) -> Option<Certified> {

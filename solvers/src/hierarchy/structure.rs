@@ -8,7 +8,7 @@ use nalgebra::Matrix6;
 
 use crate::engine::newton;
 use crate::hull::{Hull, NONE, dot};
-use crate::model::Wrench;
+use crate::model::{ScaledWrench, Wrench};
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
@@ -387,7 +387,7 @@ pub(super) fn vertex_inverse(points: &[[f64; 6]], vertices: &[u32; 6]) -> Option
 }
 
 /// Crossed facet of `d` by a scan of live normals (the seed facets, and the scan locator).
-pub(super) fn scan(normals: &[[f64; 6]], d: &[f64; 6]) -> u32 {
+pub(super) fn scan(normals: &[[f64; 6]], d: &ScaledWrench) -> u32 {
     let mut best = (0u32, f64::NEG_INFINITY);
     for (i, u) in normals.iter().enumerate() {
         let g = dot(u, d);

@@ -6,7 +6,7 @@ use nalgebra::Vector4;
 use super::generators::{flatness, unit_directions, weighted_cap};
 use super::outer::{LpOuter, LpOuterPrepared};
 use super::{LpSettings, USABLE};
-use crate::clarabel_backend::{Clarabel, Outcome, Problem, UnitSolve, solve_scaled};
+use crate::clarabel_backend::{Clarabel, ClarabelClaim, Problem, UnitSolve, solve_scaled};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{DualBound, ScaledContact, WrenchSet};
 use crate::solution::{Solution, SolverError, Status};
@@ -102,7 +102,7 @@ impl LpInnerPrepared {
         self.run(e)?;
         if !matches!(
             self.solver.outcome(),
-            Outcome::Solved | Outcome::AlmostSolved
+            ClarabelClaim::Solved | ClarabelClaim::AlmostSolved
         ) {
             return Ok(None);
         }
@@ -211,7 +211,7 @@ impl UnitSolve for LpInnerPrepared {
         out.oracle_calls = 1;
         out.lower_bound = bound.lower_bound().map(|lo| lo * scale);
         match claim {
-            Outcome::DualInfeasible => {
+            ClarabelClaim::DualInfeasible => {
                 // Out of the inner polytope's reach. Only the exact oracle can say whether it is
                 // out of the true cones' reach too; otherwise it is a miss, never `infeasible`.
                 if bound.proves_infeasible() {
@@ -223,7 +223,7 @@ impl UnitSolve for LpInnerPrepared {
                 return self.settle_miss(unit, scale, out);
             }
             // Objective bounded below by 0 and u = 0 feasible: a numerical artefact.
-            Outcome::PrimalInfeasible => return Ok(()),
+            ClarabelClaim::PrimalInfeasible => return Ok(()),
             _ => {}
         }
         let mut alpha = self.alpha();
@@ -245,7 +245,7 @@ impl UnitSolve for LpInnerPrepared {
             Status::Solved
         } else {
             match claim {
-                Outcome::IterationLimit => Status::IterationLimit,
+                ClarabelClaim::IterationLimit => Status::IterationLimit,
                 _ if residual <= USABLE => Status::ReducedAccuracy,
                 _ => Status::NumericalFailure,
             }

@@ -3,7 +3,7 @@
 
 use super::generators::{flatness, unit_directions, weighted_cap};
 use super::{LpSettings, USABLE};
-use crate::clarabel_backend::{Clarabel, Layout, Outcome, Problem, UnitSolve, solve_scaled};
+use crate::clarabel_backend::{Clarabel, ClarabelClaim, Layout, Problem, UnitSolve, solve_scaled};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::WrenchSet;
 use crate::solution::{Solution, SolverError, Status};
@@ -83,7 +83,7 @@ impl UnitSolve for LpOuterPrepared {
             Status::Solved
         } else {
             match claim {
-                Outcome::IterationLimit => Status::IterationLimit,
+                ClarabelClaim::IterationLimit => Status::IterationLimit,
                 _ if residual <= USABLE => Status::ReducedAccuracy,
                 _ => Status::NumericalFailure,
             }

@@ -19,7 +19,7 @@ use crate::cli::PlotArgs;
 use crate::results::Results;
 use crate::store::write_atomic;
 use canvas::Figure;
-use figures::Outcome;
+use figures::FigureOutcome;
 
 /// What `plot` did with one figure.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,7 +89,7 @@ pub fn plot_folder(results: &Path, out: &Path, tables: &Path) -> Result<Vec<Writ
     let mut written = Vec::new();
     for (name, draw) in figures::ALL {
         match draw(&r) {
-            Outcome::Drawn(fig) => {
+            FigureOutcome::Drawn(fig) => {
                 let svg = out.join(format!("{name}.svg"));
                 let csv = tables.join(format!("{name}.csv"));
                 write_atomic(&svg, fig.to_svg()?.as_bytes())?;
@@ -100,7 +100,7 @@ pub fn plot_folder(results: &Path, out: &Path, tables: &Path) -> Result<Vec<Writ
                     csv,
                 });
             }
-            Outcome::Skipped(reason) => written.push(Written::Skipped {
+            FigureOutcome::Skipped(reason) => written.push(Written::Skipped {
                 name: name.to_string(),
                 reason,
             }),

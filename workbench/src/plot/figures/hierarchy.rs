@@ -4,7 +4,7 @@
 use super::*;
 
 /// Figure 1: certified gap and true error against build insertions, per magnitude.
-pub fn hierarchy_convergence(r: &Results) -> Outcome {
+pub fn hierarchy_convergence(r: &Results) -> FigureOutcome {
     let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return skip(
@@ -95,7 +95,7 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
         return skip("the hierarchy build traces hold no insertions with gaps");
     }
     let eps: Vec<String> = own.iter().map(|h| epsilon_label(h)).collect();
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "hierarchy-convergence".into(),
         title: "Polytope hierarchy: certified gap and true error against build iterations".into(),
         columns: grid(panels.len()),
@@ -121,7 +121,7 @@ pub fn hierarchy_convergence(r: &Results) -> Outcome {
 }
 
 /// Figure 2: online query time against facets, with ray shooting and the SOCP as references.
-pub fn hierarchy_query_time(r: &Results) -> Outcome {
+pub fn hierarchy_query_time(r: &Results) -> FigureOutcome {
     let hierarchy: Vec<&RunRecord> = r.runs_of(SolverKind::Hierarchy).collect();
     if hierarchy.is_empty() {
         return skip("no hierarchy run in this folder");
@@ -244,7 +244,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
     if !panels.iter().any(Panel::has_data) {
         return skip("no hierarchy query with a recorded build size");
     }
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "hierarchy-query-time".into(),
         title: "Online query time against the hierarchy's size".into(),
         columns: grid(panels.len()),
@@ -260,7 +260,7 @@ pub fn hierarchy_query_time(r: &Results) -> Outcome {
 }
 
 /// Figure 3: build time, memory and facets against insertions.
-pub fn hierarchy_build_cost(r: &Results) -> Outcome {
+pub fn hierarchy_build_cost(r: &Results) -> FigureOutcome {
     let traces = r.build_traces(SolverKind::Hierarchy);
     if traces.is_empty() {
         return skip(
@@ -351,7 +351,7 @@ pub fn hierarchy_build_cost(r: &Results) -> Outcome {
     if !panels.iter().any(Panel::has_data) {
         return skip("the hierarchy build traces hold no time, memory or facet counts");
     }
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "hierarchy-build-cost".into(),
         title: "Polytope hierarchy: offline build cost".into(),
         columns: 3,

@@ -4,7 +4,7 @@
 use super::*;
 
 /// Figure 6: the linearized-cone LPs against their number of generators.
-pub fn linearized_cones(r: &Results) -> Outcome {
+pub fn linearized_cones(r: &Results) -> FigureOutcome {
     let lps: Vec<&RunRecord> = r
         .runs
         .iter()
@@ -121,7 +121,7 @@ pub fn linearized_cones(r: &Results) -> Outcome {
         .map(|m| m.name())
         .collect::<Vec<_>>()
         .join(", ");
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "linearized-cones".into(),
         title: "Linearized friction cones: error and time against generators".into(),
         columns: 3,

@@ -14,7 +14,7 @@
 //! [`time_to_accuracy`](mod@time_to_accuracy), [`linearized_cones`](mod@linearized_cones); the
 //! helpers they share (run selection by solver and settings, labels, build sizes) are here.
 //!
-//! Each function returns [`Outcome::Skipped`] with a one-line reason when the folder lacks the
+//! Each function returns [`FigureOutcome::Skipped`] with a one-line reason when the folder lacks the
 //! data (a run, a trace kind), never an empty figure. Medians are drawn with their p10–p90 range:
 //! over queries for query quantities, over grasps for build quantities.
 
@@ -43,7 +43,7 @@ pub use time_to_accuracy::time_to_accuracy;
 
 /// A drawn figure or why it was not drawn.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Outcome {
+pub enum FigureOutcome {
     /// The figure.
     Drawn(Figure),
     /// The folder lacks its data: one line saying what is missing.
@@ -51,7 +51,7 @@ pub enum Outcome {
 }
 
 /// A figure function.
-pub type FigureFn = fn(&Results) -> Outcome;
+pub type FigureFn = fn(&Results) -> FigureOutcome;
 
 /// Every figure: its file stem and its function, in the order of the issue.
 pub const ALL: [(&str, FigureFn); 6] = [
@@ -157,8 +157,8 @@ fn grid(panels: usize) -> usize {
     if panels >= 2 { 2 } else { 1 }
 }
 
-fn skip(why: &str) -> Outcome {
-    Outcome::Skipped(why.to_string())
+fn skip(why: &str) -> FigureOutcome {
+    FigureOutcome::Skipped(why.to_string())
 }
 
 /// The first default-settings run of `solver` at `tolerance` (any tolerance if `None`).

@@ -3,7 +3,7 @@
 use super::*;
 
 /// Figure 4: ray shooting's certified gap against iterations, cold and warm.
-pub fn ray_shooting_convergence(r: &Results) -> Outcome {
+pub fn ray_shooting_convergence(r: &Results) -> FigureOutcome {
     let native: Vec<_> = r
         .traces
         .iter()
@@ -109,7 +109,7 @@ pub fn ray_shooting_convergence(r: &Results) -> Outcome {
         .iter()
         .map(|(l, _, _)| format!("{l}: {}", counts.get(l).copied().unwrap_or(0)))
         .collect();
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "ray-shooting-convergence".into(),
         title: "Ray shooting: certified gap against iterations".into(),
         columns: grid(panels.len()),

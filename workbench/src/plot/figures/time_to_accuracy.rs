@@ -56,7 +56,7 @@ fn families(r: &Results) -> Vec<(String, Vec<&RunRecord>)> {
 }
 
 /// Figure 5: relative error against time for every run, and the iterative solvers by iteration.
-pub fn time_to_accuracy(r: &Results) -> Outcome {
+pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
     if r.rows.iter().all(|row| row.rel_error.is_none()) {
         return skip("no row has a relative error (every reference failed)");
     }
@@ -181,7 +181,7 @@ pub fn time_to_accuracy(r: &Results) -> Outcome {
         ));
     }
     caption.push(format!("Data: {}.", r.source));
-    Outcome::Drawn(Figure {
+    FigureOutcome::Drawn(Figure {
         name: "time-to-accuracy".into(),
         title: "Time to accuracy: relative error against query time".into(),
         columns: grid(panels.len()),
