@@ -12,9 +12,8 @@ use std::sync::{Arc, Mutex, MutexGuard, OnceLock};
 
 use grasp_solvers::{
     CommonSettings, ContactForce, ForceDistributor, Grasp, Hierarchy, HierarchyMethod,
-    HierarchyPrepared, HierarchySettings, LpInner, LpOuter, Magnitude, PreparedGrasp, RayShooting,
-    Socp, Solution, SolverChoice, SolverError, SolverKind, Status, SupportOracle, Wrench,
-    WrenchSet, verify,
+    HierarchyPrepared, HierarchySettings, Magnitude, PreparedGrasp, Solution, SolverChoice,
+    SolverError, SolverKind, Status, SupportOracle, Wrench, WrenchSet, verify,
 };
 use numpy::ndarray::{Array1, Array2};
 use numpy::{
@@ -71,23 +70,6 @@ pub(crate) enum Source {
     },
 }
 
-/// [`SolverChoice::prepare`] with a `Send` prepared method (the registry's boxes are not `Send`,
-/// and worker threads need them to be). The match is exhaustive: a method added to the registry
-/// fails to compile here until it is added, rather than being missing from Python.
-fn prepare_send(
-    choice: &SolverChoice,
-    grasp: &Grasp,
-    magnitude: Magnitude,
-) -> Result<Prepared, SolverError> {
-    Ok(match choice {
-        SolverChoice::Socp(s) => Box::new(Socp::new(*s).prepare(grasp, magnitude)?),
-        SolverChoice::RayShooting(s) => Box::new(RayShooting::new(*s).prepare(grasp, magnitude)?),
-        SolverChoice::LpInner(s) => Box::new(LpInner::new(*s).prepare(grasp, magnitude)?),
-        SolverChoice::LpOuter(s) => Box::new(LpOuter::new(*s).prepare(grasp, magnitude)?),
-        SolverChoice::Hierarchy(s) => Box::new(HierarchyMethod::new(*s).prepare(grasp, magnitude)?),
-    })
-}
-
 impl Source {
     /// The registry's description of the method.
     pub(crate) fn choice(&self) -> SolverChoice {
@@ -117,7 +99,7 @@ impl Source {
                     grasp, magnitude, ..
                 },
                 choice,
-            ) => prepare_send(&choice, grasp, *magnitude)?,
+            ) => choice.prepare(grasp, *magnitude)?,
             (Source::Hierarchy { .. }, _) => unreachable!("a hierarchy's choice is a hierarchy"),
         }))
     }
@@ -1018,7 +1000,7 @@ pub fn prepare(
                 };
                 return Ok((source, Box::new(prepared)));
             }
-            let first = prepare_send(&choice, &g, magnitude)?;
+            let first = choice.prepare(&g, magnitude)?;
             Ok((
                 Source::Method {
                     choice,

@@ -283,7 +283,7 @@ impl SolverChoice {
         &self,
         grasp: &Grasp,
         magnitude: Magnitude,
-    ) -> Result<(Box<dyn PreparedGrasp>, Vec<serde_json::Value>), SolverError> {
+    ) -> Result<(Box<dyn PreparedGrasp + Send>, Vec<serde_json::Value>), SolverError> {
         match self {
             SolverChoice::Hierarchy(s) => {
                 let prepared = HierarchyMethod::new(*s).prepare(grasp, magnitude)?;
@@ -303,12 +303,13 @@ impl SolverChoice {
         }
     }
 
-    /// Prepares `grasp` for this method.
+    /// Prepares `grasp` for this method. The prepared grasp is `Send`: it can be moved to the
+    /// worker thread that answers with it (one per thread; it is not shared).
     pub fn prepare(
         &self,
         grasp: &Grasp,
         magnitude: Magnitude,
-    ) -> Result<Box<dyn PreparedGrasp>, SolverError> {
+    ) -> Result<Box<dyn PreparedGrasp + Send>, SolverError> {
         Ok(match self {
             SolverChoice::Socp(s) => Box::new(Socp::new(*s).prepare(grasp, magnitude)?),
             SolverChoice::RayShooting(s) => {
@@ -351,7 +352,7 @@ impl SolverChoice {
         grasp: &Grasp,
         magnitude: Magnitude,
         path: &Path,
-    ) -> Result<Box<dyn PreparedGrasp>, SavedPreparationError> {
+    ) -> Result<Box<dyn PreparedGrasp + Send>, SavedPreparationError> {
         match self {
             SolverChoice::Hierarchy(s) => {
                 let hierarchy = Hierarchy::load(path, grasp, magnitude)?;

@@ -266,7 +266,7 @@ fn every_solver_conforms_on_the_same_seeded_queries() {
         let mut reference = Socp::new(SocpSettings::reference())
             .prepare(&group.grasp, group.magnitude)
             .unwrap();
-        let mut solvers: Vec<(SolverKind, Expectation, Box<dyn PreparedGrasp>)> = kinds
+        let mut solvers: Vec<(SolverKind, Expectation, Box<dyn PreparedGrasp + Send>)> = kinds
             .iter()
             .map(|&kind| {
                 let e = expectation(kind);

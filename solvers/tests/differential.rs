@@ -189,7 +189,7 @@ struct Tally {
 fn solvers_for(
     grasp: &grasp_solvers::Grasp,
     magnitude: Magnitude,
-) -> Vec<(SolverKind, Box<dyn PreparedGrasp>)> {
+) -> Vec<(SolverKind, Box<dyn PreparedGrasp + Send>)> {
     SolverKind::ALL
         .iter()
         .filter_map(|&kind| {
@@ -218,7 +218,7 @@ fn ask<'a>(
     case: &'a StressCase,
     magnitude: Magnitude,
     set: &'a WrenchSet,
-    solvers: &mut [(SolverKind, Box<dyn PreparedGrasp>)],
+    solvers: &mut [(SolverKind, Box<dyn PreparedGrasp + Send>)],
     wrench: &Wrench,
 ) -> Query<'a> {
     let answers = solvers

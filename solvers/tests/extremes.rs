@@ -185,7 +185,7 @@ fn every_method_answers_extreme_grasps_and_wrench_scales_or_says_it_cannot() {
     for (mu, ratio, unit) in extremes() {
         let g = grasp(mu, ratio, unit);
         for magnitude in Magnitude::ALL {
-            let mut methods: Vec<(SolverKind, Box<dyn PreparedGrasp>)> = SolverKind::ALL
+            let mut methods: Vec<(SolverKind, Box<dyn PreparedGrasp + Send>)> = SolverKind::ALL
                 .iter()
                 .map(|&k| {
                     let p = SolverChoice::new(k, &common)

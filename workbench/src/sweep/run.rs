@@ -72,7 +72,7 @@ struct Slot {
     /// The answer, reused from query to query (the in-place tier: its allocation is not timed).
     answer: Solution,
     choice: SolverChoice,
-    prepared: Result<Box<dyn PreparedGrasp>, String>,
+    prepared: Result<Box<dyn PreparedGrasp + Send>, String>,
     native: Option<Result<Tracer, String>>,
     budget: Option<BudgetTracer>,
     facet: Option<Result<Tracer, String>>,
