@@ -5,6 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 
+mod common;
+use common::contents;
+
 const BIN: &str = env!("CARGO_BIN_EXE_graspbench");
 
 /// Six tasks (six 3-contact grasps, one magnitude), two solvers, a few queries: milliseconds per
@@ -81,45 +84,6 @@ fn merge(out: &Path, shards: &[PathBuf]) -> Output {
     let mut args = vec!["merge", "--out", s(out)];
     args.extend(shards.iter().map(|p| s(p)));
     graspbench(&args)
-}
-
-/// Every store file of a results folder with the timing columns blanked.
-fn contents(dir: &Path) -> Vec<(String, Vec<Vec<String>>)> {
-    // The journal's checksums cover the timing columns of the task's lines, so they vary too.
-    let timing = [
-        "time_us",
-        "prepare_us",
-        "elapsed_ms",
-        "rows_fnv",
-        "traces_fnv",
-        "prepares_fnv",
-        "prepare_traces_fnv",
-    ];
-    [
-        "rows.csv",
-        "traces.csv",
-        "prepare.csv",
-        "prepare_trace.csv",
-        "tasks.csv",
-    ]
-    .iter()
-    .map(|name| {
-        let mut r = csv::Reader::from_path(dir.join(name)).unwrap();
-        let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                let rec = rec.unwrap();
-                rec.iter()
-                    .zip(&header)
-                    .map(|(v, h)| if timing.contains(&h.as_str()) { "" } else { v })
-                    .map(String::from)
-                    .collect()
-            })
-            .collect();
-        (name.to_string(), rows)
-    })
-    .collect()
 }
 
 fn rows_of(dir: &Path) -> usize {

@@ -5,6 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+use common::contents;
+
 fn graspbench(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_graspbench"))
         .args(args)
@@ -88,50 +91,6 @@ fn write_config(dir: &Path, body: &str) -> PathBuf {
     let path = dir.join("sweep.toml");
     std::fs::write(&path, body).unwrap();
     path
-}
-
-/// Every store file of a results folder with the timing columns blanked.
-fn contents(dir: &Path) -> Vec<(String, Vec<Vec<String>>)> {
-    // The journal's checksums cover the timing columns of the task's lines, so they vary too.
-    let timing = [
-        "time_us",
-        "prepare_us",
-        "elapsed_ms",
-        "rows_fnv",
-        "traces_fnv",
-        "prepares_fnv",
-        "prepare_traces_fnv",
-    ];
-    [
-        "rows.csv",
-        "traces.csv",
-        "prepare.csv",
-        "prepare_trace.csv",
-        "tasks.csv",
-    ]
-    .iter()
-    .map(|name| {
-        let mut r = csv::Reader::from_path(dir.join(name)).unwrap();
-        let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                rec.unwrap()
-                    .iter()
-                    .zip(&header)
-                    .map(|(v, h)| {
-                        if timing.contains(&h.as_str()) {
-                            String::new()
-                        } else {
-                            v.to_string()
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        (name.to_string(), rows)
-    })
-    .collect()
 }
 
 fn assert_same(a: &Path, b: &Path) {
