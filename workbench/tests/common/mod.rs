@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::Path;
+use std::process::Output;
 
 /// Every store file of a results folder with the timing columns blanked.
 pub fn contents(dir: &Path) -> Vec<(String, Vec<Vec<String>>)> {
@@ -45,4 +46,23 @@ pub fn contents(dir: &Path) -> Vec<(String, Vec<Vec<String>>)> {
         (name.to_string(), rows)
     })
     .collect()
+}
+
+/// Asserts a failure with one line on stderr containing every needle.
+pub fn fails_with(out: &Output, needles: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "expected failure, stdout: {}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(!stderr.contains("panicked"), "panic: {stderr}");
+    assert_eq!(
+        stderr.trim_end().lines().count(),
+        1,
+        "not one line: {stderr}"
+    );
+    for n in needles {
+        assert!(stderr.contains(n), "'{n}' not in: {stderr}");
+    }
 }
