@@ -144,6 +144,29 @@ impl RayShootingSettings {
     }
 }
 
+/// Ray shooting as the seed paper's time had it (`ray-shooting-paper` in the registry): the
+/// baseline its speed claim was made against, as settings of the same engine rather than a copy.
+impl RayShootingSettings {
+    /// The defaults with the engine's later additions off: no dual smoothing (`dual_smoothing`
+    /// 0: each pivot prices once, at the basis normal, so one support point per iteration) and
+    /// no Newton polish (`newton_gap` 0: the basis' own forces are the answer). Numerics — the
+    /// eta updates, refactorization, Harris' ratio test, the restart on a stall — stay, since they
+    /// change no iteration count on a well-conditioned solve, only whether it survives rounding.
+    pub fn paper() -> RayShootingSettings {
+        RayShootingSettings {
+            dual_smoothing: 0.0,
+            newton_gap: 0.0,
+            ..Default::default()
+        }
+    }
+
+    /// Whether these settings are a ray shooting of the paper's time ([`Self::paper`] with any
+    /// tolerance, limits and numerics).
+    pub fn is_paper(&self) -> bool {
+        self.dual_smoothing == 0.0 && self.newton_gap == 0.0
+    }
+}
+
 /// The iterative ray-shooting solver.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RayShooting {

@@ -37,16 +37,21 @@ pub enum SolverKind {
     LpOuter,
     /// The polytope hierarchy, built in memory per grasp ([`crate::hierarchy`]).
     Hierarchy,
+    /// Ray shooting as the seed paper's time had it, the baseline its speed claim was made
+    /// against: the same engine with [`RayShootingSettings::paper`] (no dual smoothing, so one
+    /// support point per pivot; no Newton polish).
+    RayShootingPaper,
 }
 
 impl SolverKind {
     /// Every method, in the order they are documented.
-    pub const ALL: [SolverKind; 5] = [
+    pub const ALL: [SolverKind; 6] = [
         SolverKind::Socp,
         SolverKind::RayShooting,
         SolverKind::LpInner,
         SolverKind::LpOuter,
         SolverKind::Hierarchy,
+        SolverKind::RayShootingPaper,
     ];
 
     /// The command-line name.
@@ -57,6 +62,7 @@ impl SolverKind {
             SolverKind::LpInner => "lp-inner",
             SolverKind::LpOuter => "lp-outer",
             SolverKind::Hierarchy => "hierarchy",
+            SolverKind::RayShootingPaper => "ray-shooting-paper",
         }
     }
 }
@@ -110,6 +116,9 @@ pub enum SolverChoice {
     LpOuter(LpSettings),
     /// The polytope hierarchy.
     Hierarchy(HierarchySettings),
+    /// Ray shooting of the paper's time: settings with the engine's later additions off
+    /// ([`RayShootingSettings::is_paper`] holds; checked by `validate`).
+    RayShootingPaper(RayShootingSettings),
 }
 
 impl SolverChoice {
@@ -136,6 +145,16 @@ impl SolverChoice {
                     s.max_iterations = n;
                 }
                 SolverChoice::RayShooting(s)
+            }
+            SolverKind::RayShootingPaper => {
+                let mut s = RayShootingSettings::paper();
+                if let Some(t) = common.tolerance {
+                    s.tolerance = t;
+                }
+                if let Some(n) = common.max_iterations {
+                    s.max_iterations = n;
+                }
+                SolverChoice::RayShootingPaper(s)
             }
             SolverKind::LpInner => SolverChoice::LpInner(lp_settings(common)?),
             SolverKind::LpOuter => SolverChoice::LpOuter(lp_settings(common)?),
@@ -178,6 +197,22 @@ impl SolverChoice {
             SolverKind::LpInner => SolverChoice::LpInner(read(kind, settings)?),
             SolverKind::LpOuter => SolverChoice::LpOuter(read(kind, settings)?),
             SolverKind::Hierarchy => SolverChoice::Hierarchy(read(kind, settings)?),
+            // Keys it lacks keep the paper's settings, not ray shooting's defaults.
+            SolverKind::RayShootingPaper => {
+                let given: serde_json::Value = read(kind, settings)?;
+                let mut table = SolverChoice::RayShootingPaper(RayShootingSettings::paper())
+                    .settings_json();
+                if let (Some(table), Some(given)) = (table.as_object_mut(), given.as_object()) {
+                    for (k, v) in given {
+                        table.insert(k.clone(), v.clone());
+                    }
+                } else if !given.is_null() {
+                    return Err(SolverError::InvalidSettings(format!(
+                        "{kind} settings: expected a table, got {given}"
+                    )));
+                }
+                SolverChoice::RayShootingPaper(read(kind, table)?)
+            }
         };
         choice.validate()?;
         Ok(choice)
@@ -189,7 +224,9 @@ impl SolverChoice {
     pub fn settings_json(&self) -> serde_json::Value {
         let value = match self {
             SolverChoice::Socp(s) => serde_json::to_value(s),
-            SolverChoice::RayShooting(s) => serde_json::to_value(s),
+            SolverChoice::RayShooting(s) | SolverChoice::RayShootingPaper(s) => {
+                serde_json::to_value(s)
+            }
             SolverChoice::LpInner(s) | SolverChoice::LpOuter(s) => serde_json::to_value(s),
             SolverChoice::Hierarchy(s) => serde_json::to_value(s),
         };
@@ -204,6 +241,7 @@ impl SolverChoice {
             SolverChoice::LpInner(_) => SolverKind::LpInner,
             SolverChoice::LpOuter(_) => SolverKind::LpOuter,
             SolverChoice::Hierarchy(_) => SolverKind::Hierarchy,
+            SolverChoice::RayShootingPaper(_) => SolverKind::RayShootingPaper,
         }
     }
 
@@ -214,6 +252,18 @@ impl SolverChoice {
             SolverChoice::RayShooting(s) => s.validate(),
             SolverChoice::LpInner(s) | SolverChoice::LpOuter(s) => s.validate(),
             SolverChoice::Hierarchy(s) => s.validate(),
+            SolverChoice::RayShootingPaper(s) => {
+                s.validate()?;
+                if !s.is_paper() {
+                    return Err(SolverError::InvalidSettings(format!(
+                        "{} keeps dual_smoothing 0 and newton_gap 0 (got {} and {}): use ray-shooting for the engine's later additions",
+                        SolverKind::RayShootingPaper,
+                        s.dual_smoothing,
+                        s.newton_gap
+                    )));
+                }
+                Ok(())
+            }
         }
     }
 
@@ -226,6 +276,12 @@ impl SolverChoice {
                 warm_start: true,
                 ..*s
             })),
+            SolverChoice::RayShootingPaper(s) => {
+                Some(SolverChoice::RayShootingPaper(RayShootingSettings {
+                    warm_start: true,
+                    ..*s
+                }))
+            }
             // The walk starts from the previous answer's facet.
             SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
                 warm_start: true,
@@ -238,7 +294,7 @@ impl SolverChoice {
     /// Whether each solve starts from the previous answer.
     pub fn is_warm_started(&self) -> bool {
         match self {
-            SolverChoice::RayShooting(s) => s.warm_start,
+            SolverChoice::RayShooting(s) | SolverChoice::RayShootingPaper(s) => s.warm_start,
             SolverChoice::Hierarchy(s) => s.warm_start,
             SolverChoice::Socp(_) | SolverChoice::LpInner(_) | SolverChoice::LpOuter(_) => false,
         }
@@ -252,6 +308,12 @@ impl SolverChoice {
                 trace: true,
                 ..*s
             })),
+            SolverChoice::RayShootingPaper(s) => {
+                Some(SolverChoice::RayShootingPaper(RayShootingSettings {
+                    trace: true,
+                    ..*s
+                }))
+            }
             SolverChoice::Hierarchy(s) => Some(SolverChoice::Hierarchy(HierarchySettings {
                 trace_queries: true,
                 ..*s
@@ -271,6 +333,7 @@ impl SolverChoice {
             })),
             SolverChoice::Socp(_)
             | SolverChoice::RayShooting(_)
+            | SolverChoice::RayShootingPaper(_)
             | SolverChoice::LpInner(_)
             | SolverChoice::LpOuter(_) => None,
         }
@@ -298,6 +361,7 @@ impl SolverChoice {
             }
             SolverChoice::Socp(_)
             | SolverChoice::RayShooting(_)
+            | SolverChoice::RayShootingPaper(_)
             | SolverChoice::LpInner(_)
             | SolverChoice::LpOuter(_) => Ok((self.prepare(grasp, magnitude)?, Vec::new())),
         }
@@ -312,7 +376,7 @@ impl SolverChoice {
     ) -> Result<Box<dyn PreparedGrasp + Send>, SolverError> {
         Ok(match self {
             SolverChoice::Socp(s) => Box::new(Socp::new(*s).prepare(grasp, magnitude)?),
-            SolverChoice::RayShooting(s) => {
+            SolverChoice::RayShooting(s) | SolverChoice::RayShootingPaper(s) => {
                 Box::new(RayShooting::new(*s).prepare(grasp, magnitude)?)
             }
             SolverChoice::LpInner(s) => Box::new(LpInner::new(*s).prepare(grasp, magnitude)?),
@@ -360,6 +424,7 @@ impl SolverChoice {
             }
             SolverChoice::Socp(_)
             | SolverChoice::RayShooting(_)
+            | SolverChoice::RayShootingPaper(_)
             | SolverChoice::LpInner(_)
             | SolverChoice::LpOuter(_) => Err(SavedPreparationError::NotSaved(self.kind())),
         }

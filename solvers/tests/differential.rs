@@ -80,6 +80,13 @@ fn promise(kind: SolverKind) -> Promise {
             sigma: Sigma::Exact,
             feasible_forces: true,
         },
+        // The paper-era variant: the same certified stop, at the same default tolerance.
+        SolverKind::RayShootingPaper => Promise {
+            settings,
+            accuracy: RayShootingSettings::paper().tolerance,
+            sigma: Sigma::Exact,
+            feasible_forces: true,
+        },
         // Exact combinations of generators inside the cones, optimal for the inner LP.
         SolverKind::LpInner => Promise {
             settings,

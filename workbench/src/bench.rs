@@ -9,6 +9,16 @@
 //! reports medians and tail quantiles and each solver's median-time ratio to the first solver of
 //! the list — compare solvers by these ratios within one run, never by absolute times across runs.
 //!
+//! The reference (σ* of the accuracy columns) is solved for all of a grasp's queries before its
+//! timed loop, not between timed calls: clarabel's working set evicts the hierarchy's facets from
+//! the caches, which made the hierarchy look 1.5–2× slower than in a loop of its own while ray
+//! shooting (a few cache lines of state) barely moved — issue 17's "0.7 µs benchmark penalty",
+//! measured in `results/2026-12-17-bench/`. What still runs between a solver's timed calls is the
+//! other solvers of the list and `verify`: with `socp` in the list, the hierarchy's caches are
+//! cold after one query in the list's length. `--reference-every N` solves the reference on every
+//! N-th query only (0: never), for runs of 10⁵ queries and more, whose p99.9 and maximum are the
+//! latency tail.
+//!
 //! Trajectory mode (`--trajectory STEP`): each grasp's wrenches are one random walk with that
 //! step on the unit sphere of scaled wrench space (`generate::trajectory`), queried in order, and
 //! every solver that can warm-start (`SolverChoice::warm_started`) runs twice, cold and
@@ -16,7 +26,7 @@
 //! run cold.
 
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, IsTerminal};
 use std::path::Path;
 use std::time::Instant;
 
@@ -24,6 +34,7 @@ use grasp_solvers::random::{GraspSampler, Shape, wrench_directions};
 use grasp_solvers::{
     Magnitude, PreparedGrasp, SocpSettings, Solution, SolverChoice, Status, verify,
 };
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize};
@@ -59,6 +70,12 @@ pub struct SolverSummary {
     /// p99 query time (µs).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub p99_us: f64,
+    /// p99.9 query time (µs): the latency tail (meaningful from about 10,000 queries on).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub p999_us: f64,
+    /// Slowest query (µs).
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub max_us: f64,
     /// Median preparation time per grasp (ms).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub prepare_median_ms: f64,
@@ -157,6 +174,18 @@ pub struct ReferenceInfo {
     pub failures: usize,
     /// Queries whose SOCP σ fell outside ray shooting's certified interval (see [`Reference`]).
     pub disagreements: usize,
+    /// The reference was solved on every `every`-th query (`--reference-every`; 0: never), whose
+    /// errors alone fill the accuracy columns. Summaries before the flag solved it on every query.
+    #[serde(default = "every_query")]
+    pub every: usize,
+    /// Queries the reference was solved for.
+    #[serde(default)]
+    pub judged: usize,
+}
+
+/// Summaries written before `--reference-every` judged every query.
+fn every_query() -> usize {
+    1
 }
 
 #[derive(Default)]
@@ -234,8 +263,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         .collect();
     let mut reference_failures = 0;
     let mut reference_disagreements = 0;
+    let mut judged = 0;
+    let every = args.reference_every;
+    let bar = progress_bar((args.grasps * args.wrenches) as u64);
     let mut wrench_rng = ChaCha8Rng::seed_from_u64(args.seed.wrapping_add(0x9e37_79b9));
     for (g, s) in sampled.iter().enumerate() {
+        bar.set_message(format!("preparing grasp {}/{}", g + 1, args.grasps));
         let mut reference = Reference::prepare(&s.grasp, args.magnitude)?;
         let mut prepared: Vec<Box<dyn PreparedGrasp>> = Vec::with_capacity(choices.len());
         for (k, (label, choice)) in choices.iter().enumerate() {
@@ -254,11 +287,27 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             }
             None => wrench_directions(&s.grasp, args.wrenches, &mut wrench_rng),
         };
+        // The reference first, for every query of the grasp, outside the timed loop: solved
+        // between timed calls, clarabel's working set evicted the hierarchy's from the caches and
+        // made it look ~1.5-2x slower than its own loop runs it, while ray shooting, whose state
+        // is a few cache lines, hardly changed (results/2026-12-17-bench/).
+        bar.set_message(format!("reference, grasp {}/{}", g + 1, args.grasps));
+        let mut judgements = Vec::with_capacity(wrenches.len());
         for (j, d) in wrenches.iter().enumerate() {
-            let (sigma_star, outcome) = reference.judge(d)?;
-            if sigma_star.is_none() {
-                reference_failures += 1;
-            }
+            judgements.push(if every > 0 && (g * args.wrenches + j) % every == 0 {
+                judged += 1;
+                let (sigma_star, outcome) = reference.judge(d)?;
+                if sigma_star.is_none() {
+                    reference_failures += 1;
+                }
+                (sigma_star, outcome.name())
+            } else {
+                (None, "skipped")
+            });
+        }
+        bar.set_message(format!("grasp {}/{}", g + 1, args.grasps));
+        for (j, d) in wrenches.iter().enumerate() {
+            let (sigma_star, outcome) = judgements[j];
             for r in 0..choices.len() {
                 let k = (j + r) % choices.len();
                 let start = Instant::now();
@@ -312,7 +361,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     };
                     let mut row = Row {
                         reference: sigma_star,
-                        reference_status: outcome.name().to_string(),
+                        reference_status: outcome.to_string(),
                         // In µs to the nanosecond, as the sweep writes it.
                         time_us: elapsed.as_nanos() as f64 / 1e3,
                         ..key.row(kind, query, step)
@@ -325,12 +374,14 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     w.serialize(&row).map_err(|e| e.to_string())?;
                 }
             }
+            bar.inc(1);
         }
         if let Some(w) = raw.as_mut() {
             w.flush().map_err(|e| e.to_string())?;
         }
         reference_disagreements += reference.disagreements;
     }
+    bar.finish_and_clear();
 
     let mut summaries: Vec<SolverSummary> = choices
         .iter()
@@ -358,6 +409,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             tolerance: SocpSettings::REFERENCE_TOLERANCE,
             failures: reference_failures,
             disagreements: reference_disagreements,
+            every,
+            judged,
         },
         solvers: summaries,
     };
@@ -371,12 +424,35 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// The bench's progress bar, as the sweep's: on stderr, hidden when stderr is not a terminal (so
+/// redirected runs and tests print nothing extra). Counts queries (each runs every solver).
+fn progress_bar(queries: u64) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some(queries),
+        if std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] {pos}/{len} queries  ETA {eta}  {msg}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
 fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
     SolverSummary {
         solver: label.to_string(),
         median_us: median(&mut s.times_us),
         p90_us: quantile(&mut s.times_us, 0.9),
         p99_us: quantile(&mut s.times_us, 0.99),
+        p999_us: quantile(&mut s.times_us, 0.999),
+        max_us: max(&s.times_us),
         prepare_median_ms: median(&mut s.prepare_ms),
         solved: s.solved,
         cases: s.cases,
@@ -396,7 +472,7 @@ fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
 
 fn text(r: &BenchSummary) -> String {
     let mut out = format!(
-        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} ({} failures, {} outside ray-shooting's certified bounds)\n",
+        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} {} ({} failures, {} outside ray-shooting's certified bounds)\n",
         r.contacts,
         r.grasps,
         r.wrenches,
@@ -410,6 +486,15 @@ fn text(r: &BenchSummary) -> String {
             .map_or("default".to_string(), |t| format!("{t:e}")),
         r.rejected_draws,
         r.reference.tolerance,
+        match r.reference.every {
+            0 => "skipped (no accuracy columns; queries run without it between them)".to_string(),
+            1 => format!("on every query ({})", r.reference.judged),
+            n => format!(
+                "on every {n}th query only ({} of {}; the accuracy columns are theirs)",
+                r.reference.judged,
+                r.grasps * r.wrenches
+            ),
+        },
         r.reference.failures,
         r.reference.disagreements
     );
@@ -418,6 +503,8 @@ fn text(r: &BenchSummary) -> String {
         "median_us",
         "p90_us",
         "p99_us",
+        "p99.9_us",
+        "max_us",
         "prep_ms",
         "solved",
         "med_rel_err",
@@ -436,6 +523,8 @@ fn text(r: &BenchSummary) -> String {
             format!("{:.1}", s.median_us),
             format!("{:.1}", s.p90_us),
             format!("{:.1}", s.p99_us),
+            format!("{:.1}", s.p999_us),
+            format!("{:.1}", s.max_us),
             format!("{:.3}", s.prepare_median_ms),
             format!("{}/{}", s.solved, s.cases),
             sci(s.median_rel_error),
@@ -491,6 +580,10 @@ mod tests {
                         typed.median_located_gap.is_nan(),
                         raw["median_located_gap"].is_null()
                     );
+                    // Summaries from before the tail columns read them back as NaN.
+                    for (value, key) in [(typed.p999_us, "p999_us"), (typed.max_us, "max_us")] {
+                        assert_eq!(value.is_nan(), raw.get(key).is_none_or(|v| v.is_null()));
+                    }
                 }
                 read += 1;
             }

@@ -192,6 +192,11 @@ pub struct BenchArgs {
     /// Probability that a contact is a hard finger.
     #[arg(long, default_value_t = 0.0)]
     pub hard_fraction: f64,
+    /// Solve the SOCP reference (σ* of the accuracy columns) on every N-th query only, so that
+    /// a run of 100,000 queries is not dominated by it; 0 skips it (no accuracy columns). The
+    /// header says which. Queries without it run with warmer caches (see README, bench).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub reference_every: usize,
     /// Write one CSV row per solver and query to FILE as the run goes.
     #[arg(long, value_name = "FILE")]
     pub raw: Option<PathBuf>,

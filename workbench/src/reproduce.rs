@@ -224,6 +224,10 @@ struct Compared<'a> {
     /// Cold ray shooting at 1e-2 and at its default tolerance.
     rs_loose: Option<&'a RunRecord>,
     rs_default: Option<&'a RunRecord>,
+    /// Ray shooting of the paper's time (`ray-shooting-paper`) at 1e-2 and at its default
+    /// tolerance: the baseline the paper's factor of ten was measured against.
+    paper_loose: Option<&'a RunRecord>,
+    paper_default: Option<&'a RunRecord>,
     socp: Option<&'a RunRecord>,
 }
 
@@ -245,6 +249,10 @@ fn compared<'a>(r: &'a Results, magnitude: Magnitude) -> Compared<'a> {
             close(run.number("tolerance"), 1e-2) && run.overrides.keys().all(|k| k == "tolerance")
         }),
         rs_default: default_of(SolverKind::RayShooting),
+        paper_loose: r.runs_of(SolverKind::RayShootingPaper).find(|run| {
+            close(run.number("tolerance"), 1e-2) && run.overrides.keys().all(|k| k == "tolerance")
+        }),
+        paper_default: default_of(SolverKind::RayShootingPaper),
         socp: default_of(SolverKind::Socp),
     }
 }
@@ -321,7 +329,7 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     };
 
     // 2. and 3. Ratios against ray shooting and the SOCP.
-    let vs_rs = ratio_claim(
+    let mut vs_rs = ratio_claim(
         r,
         &cmp,
         "vs-ray-shooting",
@@ -337,6 +345,24 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
         },
         10.0,
     );
+    // The same ratios against the baseline the paper measured (no dual smoothing, no polish).
+    let paper = ratio_claim(
+        r,
+        &cmp,
+        "vs-ray-shooting",
+        "",
+        |c| {
+            [
+                (c.paper_loose, "at 1e-2 / own answer"),
+                (c.paper_default, "at the same tolerance"),
+            ]
+        },
+        10.0,
+    );
+    vs_rs.measured += &format!(" {}", paper_against_project(r, &cmp));
+    if paper.verdict != "not measured" {
+        vs_rs.verdict += &format!("; against a ray shooting of the paper's time: {}", paper.verdict);
+    }
     let vs_socp = ratio_claim(
         r,
         &cmp,
@@ -466,6 +492,41 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
         },
     };
     vec![under, vs_rs, vs_socp, accuracy]
+}
+
+/// The line "the hierarchy against a ray shooting of the paper's time: X×; against this
+/// project's: Y×", per magnitude: ray shooting's median time over the hierarchy's, refined at the
+/// same (default) tolerance, and, after a slash, at 1e-2 over the hierarchy's own answer.
+fn paper_against_project(r: &Results, cmp: &[Compared]) -> String {
+    let pair = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (None, None) => "not measured".to_string(),
+        (a, b) => format!(
+            "{} / {}",
+            a.map_or("-".into(), x),
+            b.map_or("-".into(), x)
+        ),
+    };
+    let parts: Vec<String> = cmp
+        .iter()
+        .map(|c| {
+            let m = c.magnitude;
+            format!(
+                "{m}: the hierarchy against a ray shooting of the paper's time: {}; against this project's: {}",
+                pair(
+                    ratio(r, m, c.paper_default, c.refined),
+                    ratio(r, m, c.paper_loose, c.own)
+                ),
+                pair(
+                    ratio(r, m, c.rs_default, c.refined),
+                    ratio(r, m, c.rs_loose, c.own)
+                ),
+            )
+        })
+        .collect();
+    format!(
+        "(refined at the default tolerance / own answer against 1e-2) — {}.",
+        parts.join("; ")
+    )
 }
 
 /// A speed claim: the median-time ratios of the baselines `against` names over the hierarchy's

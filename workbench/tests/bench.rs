@@ -85,3 +85,88 @@ fn raw_rows_are_sweep_rows_and_agree_with_the_summary() {
         }
     }
 }
+
+/// The latency tail (p99.9, maximum), the paper-era ray shooting as a column of its own, and a
+/// sampled reference: σ* on every third query only, said in the summary, the other rows without it.
+#[test]
+fn tail_columns_paper_variant_and_sampled_reference() {
+    let dir = std::env::temp_dir().join(format!("graspbench-bench-tail-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let raw = dir.join("rows.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
+        .args([
+            "bench",
+            "--grasps",
+            "2",
+            "--wrenches",
+            "15",
+            "--solvers",
+            "ray-shooting,ray-shooting-paper",
+            "--reference-every",
+            "3",
+            "--format",
+            "json",
+            "--raw",
+            raw.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // No progress bar when stderr is not a terminal.
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["reference"]["every"], 3);
+    assert_eq!(summary["reference"]["judged"], 10);
+
+    let text = std::fs::read_to_string(&raw).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let head = reader.headers().unwrap().clone();
+    let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 60);
+    for solver in ["ray-shooting", "ray-shooting-paper"] {
+        let s = summary["solvers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["solver"] == solver)
+            .unwrap_or_else(|| panic!("no {solver} column"));
+        let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{solver}: {k}"));
+        assert!(
+            num("median_us") <= num("p99_us")
+                && num("p99_us") <= num("p999_us")
+                && num("p999_us") <= num("max_us"),
+            "{s}"
+        );
+        let mine: Vec<&csv::StringRecord> = rows
+            .iter()
+            .filter(|r| &r[col("solver")] == solver)
+            .collect();
+        // The maximum is the slowest raw row (both are the same elapsed time, in µs).
+        let slowest = mine
+            .iter()
+            .map(|r| r[col("time_us")].parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        assert!((slowest - num("max_us")).abs() <= 1e-3 + 1e-9 * slowest, "{slowest} vs {s}");
+        let judged = mine
+            .iter()
+            .filter(|r| &r[col("reference_status")] != "skipped")
+            .count();
+        assert_eq!(judged, 10, "{solver}");
+        for r in &mine {
+            if &r[col("reference_status")] == "skipped" {
+                assert!(r[col("reference")].is_empty());
+                continue;
+            }
+            // Both variants stop at a certified gap of 1e-6: σ within it of the SOCP's σ*.
+            assert_eq!(&r[col("status")], "solved", "{solver}");
+            let v = |c: &str| r[col(c)].parse::<f64>().unwrap();
+            let (sigma, star) = (v("sigma"), v("reference"));
+            assert!((sigma - star).abs() <= 1e-5 * star, "{solver}: {sigma} vs σ* {star}");
+        }
+    }
+}

@@ -89,6 +89,7 @@ fn solver_name(solver: SolverKind) -> &'static str {
         SolverKind::LpInner => "inner LP",
         SolverKind::LpOuter => "outer LP",
         SolverKind::Hierarchy => "hierarchy",
+        SolverKind::RayShootingPaper => "ray shooting (paper's time)",
     }
 }
 
