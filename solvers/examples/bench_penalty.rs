@@ -22,9 +22,9 @@ use std::time::Instant;
 
 use grasp_solvers::random::{GraspSampler, wrench_directions};
 use grasp_solvers::{
-    CommonSettings, ForceDistributor, HierarchyMethod, HierarchySettings, Magnitude,
-    PreparedGrasp, RayShooting, RayShootingSettings, Socp, SocpSettings, Solution, SolverChoice,
-    SolverKind, Status, Wrench, verify,
+    CommonSettings, ForceDistributor, HierarchyMethod, HierarchySettings, Magnitude, PreparedGrasp,
+    RayShooting, RayShootingSettings, Socp, SocpSettings, Solution, SolverChoice, SolverKind,
+    Status, Wrench, verify,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -57,7 +57,9 @@ fn main() {
         .map_or("normal-sum", String::as_str)
         .parse()
         .expect("a magnitude name");
-    let tolerance: f64 = args.get(2).map_or(1e-6, |s| s.parse().expect("a tolerance"));
+    let tolerance: f64 = args
+        .get(2)
+        .map_or(1e-6, |s| s.parse().expect("a tolerance"));
     let grasps: usize = args.get(3).map_or(10, |s| s.parse().expect("a count"));
     let wrenches: usize = args.get(4).map_or(200, |s| s.parse().expect("a count"));
     let common = CommonSettings {

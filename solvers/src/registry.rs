@@ -200,8 +200,8 @@ impl SolverChoice {
             // Keys it lacks keep the paper's settings, not ray shooting's defaults.
             SolverKind::RayShootingPaper => {
                 let given: serde_json::Value = read(kind, settings)?;
-                let mut table = SolverChoice::RayShootingPaper(RayShootingSettings::paper())
-                    .settings_json();
+                let mut table =
+                    SolverChoice::RayShootingPaper(RayShootingSettings::paper()).settings_json();
                 if let (Some(table), Some(given)) = (table.as_object_mut(), given.as_object()) {
                     for (k, v) in given {
                         table.insert(k.clone(), v.clone());
@@ -530,6 +530,49 @@ mod tests {
         assert!(rs.warm_started().is_some() && rs.solve_traced().is_some());
         let socp = SolverChoice::new(SolverKind::Socp, &CommonSettings::default()).unwrap();
         assert!(socp.warm_started().is_none());
+    }
+
+    #[test]
+    fn paper_variant_is_ray_shooting_without_smoothing_or_polish() {
+        let paper =
+            SolverChoice::new(SolverKind::RayShootingPaper, &CommonSettings::default()).unwrap();
+        let SolverChoice::RayShootingPaper(s) = paper else {
+            panic!("{paper:?}")
+        };
+        let rs = RayShootingSettings::default();
+        assert_eq!((s.dual_smoothing, s.newton_gap), (0.0, 0.0));
+        assert!(rs.dual_smoothing > 0.0 && rs.newton_gap > 0.0);
+        // Everything else is ray shooting's default.
+        assert_eq!(
+            RayShootingSettings {
+                dual_smoothing: rs.dual_smoothing,
+                newton_gap: rs.newton_gap,
+                ..s
+            },
+            rs
+        );
+        // A table's missing keys keep the paper's settings, not ray shooting's defaults.
+        let choice = SolverChoice::with_settings(
+            SolverKind::RayShootingPaper,
+            serde_json::json!({"tolerance": 1e-2}),
+        )
+        .unwrap();
+        let SolverChoice::RayShootingPaper(t) = choice else {
+            panic!("{choice:?}")
+        };
+        assert_eq!(
+            (t.tolerance, t.dual_smoothing, t.newton_gap),
+            (1e-2, 0.0, 0.0)
+        );
+        assert_eq!(choice.kind(), SolverKind::RayShootingPaper);
+        // Turning an addition back on is an error naming it.
+        let err = SolverChoice::with_settings(
+            SolverKind::RayShootingPaper,
+            serde_json::json!({"dual_smoothing": 0.4}),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("dual_smoothing"), "{err}");
     }
 
     #[test]

@@ -113,6 +113,19 @@ fn expectation(kind: SolverKind) -> Expectation {
                 tolerance: Some(RAY_SHOOTING_TOLERANCE),
                 ..CommonSettings::default()
             },
+            optimality: Optimality::Exact {
+                // σ is the upper bound, within the gap of σ*; 1e-8 for the reference's own error.
+                relative_error: RAY_SHOOTING_TOLERANCE + 1e-8,
+                certified_gap: Some(RAY_SHOOTING_TOLERANCE),
+            },
+            own_sigma: OwnSigma::Within {
+                slack: BOUND_ROUNDING,
+            },
+            reports_lower: true,
+            reports_upper: true,
+            feasible_forces: true,
+            may_miss: false,
+        },
         // Ray shooting of the paper's time promises what ray shooting does: both bounds
         // certified, stopped at the requested gap, without smoothing or polish.
         SolverKind::RayShootingPaper => Expectation {

@@ -102,6 +102,13 @@ pub struct SolverSummary {
     /// Median iterations.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_iterations: f64,
+    /// p99.9 of the iterations: the work's tail, which a shared machine's preemptions (a few ms
+    /// each, in the p99.9 of the times on a loaded machine) do not reach.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub p999_iterations: f64,
+    /// Most iterations of any query.
+    #[serde(default = "nan", deserialize_with = "nan_if_null")]
+    pub most_iterations: f64,
     /// Median oracle calls.
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_oracle_calls: f64,
@@ -462,6 +469,8 @@ fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
         max_cone_violation: max(&s.cone_violations),
         ratio_to_first: 1.0,
         median_iterations: median(&mut s.iterations),
+        p999_iterations: quantile(&mut s.iterations, 0.999),
+        most_iterations: max(&s.iterations),
         median_oracle_calls: median(&mut s.oracle_calls),
         median_facets_visited: median(&mut s.facets_visited),
         median_located_gap: median(&mut s.located_gaps),
@@ -513,6 +522,8 @@ fn text(r: &BenchSummary) -> String {
         "max_cone",
         "ratio",
         "med_iter",
+        "p99.9_iter",
+        "max_iter",
         "med_visited",
         "med_loc_gap",
         "max_loc_gap",
@@ -533,6 +544,8 @@ fn text(r: &BenchSummary) -> String {
             sci(s.max_cone_violation),
             format!("{:.3}", s.ratio_to_first),
             format!("{}", s.median_iterations),
+            format!("{}", s.p999_iterations),
+            format!("{}", s.most_iterations),
             format!("{}", s.median_facets_visited),
             sci(s.median_located_gap),
             sci(s.max_located_gap),

@@ -361,7 +361,10 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
     );
     vs_rs.measured += &format!(" {}", paper_against_project(r, &cmp));
     if paper.verdict != "not measured" {
-        vs_rs.verdict += &format!("; against a ray shooting of the paper's time: {}", paper.verdict);
+        vs_rs.verdict += &format!(
+            "; against a ray shooting of the paper's time: {}",
+            paper.verdict
+        );
     }
     let vs_socp = ratio_claim(
         r,
@@ -500,11 +503,7 @@ pub fn evaluate(r: &Results) -> Vec<Claim> {
 fn paper_against_project(r: &Results, cmp: &[Compared]) -> String {
     let pair = |a: Option<f64>, b: Option<f64>| match (a, b) {
         (None, None) => "not measured".to_string(),
-        (a, b) => format!(
-            "{} / {}",
-            a.map_or("-".into(), x),
-            b.map_or("-".into(), x)
-        ),
+        (a, b) => format!("{} / {}", a.map_or("-".into(), x), b.map_or("-".into(), x)),
     };
     let parts: Vec<String> = cmp
         .iter()

@@ -117,7 +117,11 @@ fn tail_columns_paper_variant_and_sampled_reference() {
         String::from_utf8_lossy(&out.stderr)
     );
     // No progress bar when stderr is not a terminal.
-    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["reference"]["every"], 3);
     assert_eq!(summary["reference"]["judged"], 10);
@@ -137,6 +141,13 @@ fn tail_columns_paper_variant_and_sampled_reference() {
             .unwrap_or_else(|| panic!("no {solver} column"));
         let num = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{solver}: {k}"));
         assert!(
+            num("median_iterations") <= num("p999_iterations")
+                && num("p999_iterations") <= num("most_iterations"),
+            "{s}"
+        );
+        let most = mine_iterations(&rows, &col, solver);
+        assert_eq!(num("most_iterations"), most, "{solver}");
+        assert!(
             num("median_us") <= num("p99_us")
                 && num("p99_us") <= num("p999_us")
                 && num("p999_us") <= num("max_us"),
@@ -151,7 +162,10 @@ fn tail_columns_paper_variant_and_sampled_reference() {
             .iter()
             .map(|r| r[col("time_us")].parse::<f64>().unwrap())
             .fold(0.0, f64::max);
-        assert!((slowest - num("max_us")).abs() <= 1e-3 + 1e-9 * slowest, "{slowest} vs {s}");
+        assert!(
+            (slowest - num("max_us")).abs() <= 1e-3 + 1e-9 * slowest,
+            "{slowest} vs {s}"
+        );
         let judged = mine
             .iter()
             .filter(|r| &r[col("reference_status")] != "skipped")
@@ -166,7 +180,18 @@ fn tail_columns_paper_variant_and_sampled_reference() {
             assert_eq!(&r[col("status")], "solved", "{solver}");
             let v = |c: &str| r[col(c)].parse::<f64>().unwrap();
             let (sigma, star) = (v("sigma"), v("reference"));
-            assert!((sigma - star).abs() <= 1e-5 * star, "{solver}: {sigma} vs σ* {star}");
+            assert!(
+                (sigma - star).abs() <= 1e-5 * star,
+                "{solver}: {sigma} vs σ* {star}"
+            );
         }
     }
+}
+
+/// The most iterations of `solver`'s raw rows.
+fn mine_iterations(rows: &[csv::StringRecord], col: &dyn Fn(&str) -> usize, solver: &str) -> f64 {
+    rows.iter()
+        .filter(|r| &r[col("solver")] == solver)
+        .map(|r| r[col("iterations")].parse::<f64>().unwrap())
+        .fold(0.0, f64::max)
 }
