@@ -129,7 +129,7 @@ def test_a_nan_row_is_named_before_anything_is_solved(solver):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(method="simplex"), "unknown solver 'simplex' \\(expected one of: socp, ray-shooting, lp-inner, lp-outer, hierarchy\\)"),
+        (dict(method="simplex"), "unknown solver 'simplex' \\(expected one of: socp, ray-shooting, lp-inner, lp-outer, hierarchy, ray-shooting-paper\\)"),
         (dict(magnitude="normal-avg"), "unknown magnitude 'normal-avg'"),
         (dict(method="ray-shooting", tolerence=1e-3), "ray-shooting settings: unknown field `tolerence`"),
         (dict(method="socp", tolerance=-1.0), "invalid setting"),
