@@ -17,7 +17,7 @@ EXACT = ("socp", "ray-shooting", "hierarchy")
 def test_the_registry_reaches_python():
     # Every method and magnitude of the library, by its command-line name, and each method's
     # full settings table with a tolerance in it.
-    assert set(gf.METHODS) == {"socp", "ray-shooting", "lp-inner", "lp-outer", "hierarchy"}
+    assert set(gf.METHODS) == {"socp", "ray-shooting", "lp-inner", "lp-outer", "hierarchy", "ray-shooting-paper"}
     assert len(gf.MAGNITUDES) == 4 and "normal-sum" in gf.MAGNITUDES
     for method in gf.METHODS:
         settings = gf.default_settings(method)
