@@ -126,6 +126,26 @@ fn expectation(kind: SolverKind) -> Expectation {
             feasible_forces: true,
             may_miss: false,
         },
+        // Ray shooting of the paper's time promises what ray shooting does: both bounds
+        // certified, stopped at the requested gap, without smoothing or polish.
+        SolverKind::RayShootingPaper => Expectation {
+            settings: CommonSettings {
+                tolerance: Some(RAY_SHOOTING_TOLERANCE),
+                ..CommonSettings::default()
+            },
+            optimality: Optimality::Exact {
+                // σ is the upper bound, within the gap of σ*; 1e-8 for the reference's own error.
+                relative_error: RAY_SHOOTING_TOLERANCE + 1e-8,
+                certified_gap: Some(RAY_SHOOTING_TOLERANCE),
+            },
+            own_sigma: OwnSigma::Within {
+                slack: BOUND_ROUNDING,
+            },
+            reports_lower: true,
+            reports_upper: true,
+            feasible_forces: true,
+            may_miss: false,
+        },
         // The inner LP (16 generators): σ(f) of its feasible forces is its certified upper bound,
         // its dual an oracle-certified lower bound; a polytope inside the cones can miss wrenches.
         SolverKind::LpInner => Expectation {
