@@ -6,7 +6,7 @@
 //!
 //! `cargo run --release -p grasp-solvers --example hierarchy_profile [magnitude] [tolerance]
 //! [epsilon] [hot]` (defaults normal-sum, 1e-6, the magnitude's default ε; `hot` skips the SOCP
-//! between queries).
+//! between queries). `NEWTON_BELOW=x` overrides the hierarchy's `newton_below`.
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -55,6 +55,13 @@ fn main() {
         tolerance,
         seeds: std::env::var("SEEDS").map_or(64, |s| s.parse().expect("seeds")),
         ..Default::default()
+    };
+    // `NEWTON_BELOW`: the tolerance below which the refinement polishes (and, for the sum
+    // magnitudes, starts with Newton from the facet); how the choice per tolerance is measured.
+    let settings = HierarchySettings {
+        newton_below: std::env::var("NEWTON_BELOW")
+            .map_or(settings.newton_below, |s| s.parse().expect("newton_below")),
+        ..settings
     };
     let mut t_rs = vec![];
     let mut t_h = vec![];

@@ -63,6 +63,10 @@ pub trait SupportOracle {
     fn as_wrench_set(&self) -> Option<&WrenchSet> {
         None
     }
+    /// Records one support value computed outside [`SupportOracle::support_value`] from the set
+    /// [`SupportOracle::as_wrench_set`] gives (the Newton polish's fused evaluation), so that a
+    /// counting wrapper counts it as the call it replaces. Does nothing by default.
+    fn note_support_value(&self) {}
 }
 
 /// FNV-1a over 64-bit words: the fingerprint of a set's definition. Not a cryptographic hash: it
@@ -174,6 +178,8 @@ pub struct ScaledContact {
     columns: [[f64; 6]; 4],
     /// `G S Gᵀ` for each smooth [`Region`]'s curvature diagonal `S`.
     region_images: [Matrix6<f64>; 4],
+    /// The same, as packed lower triangles (row-major, entry `(i, j ≤ i)` at `i(i+1)/2 + j`).
+    region_packed: [[f64; 21]; 4],
 }
 
 impl ScaledContact {
@@ -186,10 +192,19 @@ impl ScaledContact {
             mu_spin,
             columns,
             region_images: [Matrix6::zeros(); 4],
+            region_packed: [[0.0; 21]; 4],
         };
         for region in [Region::Linear, Region::Cap, Region::Ball, Region::Rim] {
             let s = Matrix4::from_diagonal(&Vector4::from(contact.region_diagonal(region)));
-            contact.region_images[region as usize] = map * s * map.transpose();
+            let image = map * s * map.transpose();
+            contact.region_images[region as usize] = image;
+            let mut k = 0;
+            for i in 0..6 {
+                for j in 0..=i {
+                    contact.region_packed[region as usize][k] = image[(i, j)];
+                    k += 1;
+                }
+            }
         }
         contact
     }
@@ -383,6 +398,7 @@ impl ScaledContact {
     /// With `extend`, the value is not clipped at 0: the rim piece (`c1 + ρ` for 3a,
     /// `(a + μb)/sqrt(1+μ²)` for 3b) is evaluated on both sides of the boundary `h = 0`, which is
     /// where a contact below the maximal magnitude of a max magnitude sits.
+    #[inline]
     pub fn curvature_form(
         &self,
         c: &Vector4<f64>,
@@ -394,17 +410,29 @@ impl ScaledContact {
         if extend {
             return self.rim_piece(c, normal, tol);
         }
-        let (h, f) = self.support(c, normal);
+        // Each quantity once, by the expressions of `support`: the smooth value `h` is
+        // `support(c).0` bit for bit (the Newton polish certifies with it).
         let (mu, mus) = (self.mu, self.mu_spin);
         if normal {
             let rho = (mu * mu * (c[1] * c[1] + c[2] * c[2]) + mus * mus * c[3] * c[3]).sqrt();
-            let value = c[0] + rho;
-            if value < -tol {
+            let h = c[0] + rho;
+            if h < -tol {
                 return CurvatureForm::Inactive;
             }
-            if value <= tol {
+            if h <= tol {
                 return CurvatureForm::Kink;
             }
+            let k = 1.0 / rho;
+            let f = if rho > 0.0 {
+                [
+                    1.0,
+                    mu * mu * c[1] * k,
+                    mu * mu * c[2] * k,
+                    mus * mus * c[3] * k,
+                ]
+            } else {
+                [1.0, 0.0, 0.0, 0.0]
+            };
             if mu == 0.0 {
                 // Frictionless: h = c1 is linear.
                 return CurvatureForm::Smooth {
@@ -422,7 +450,7 @@ impl ScaledContact {
             CurvatureForm::Smooth {
                 h,
                 f,
-                alpha: 1.0 / rho,
+                alpha: k,
                 region: Region::Cap,
                 z: [0.0, f[1], f[2], f[3]],
             }
@@ -435,8 +463,8 @@ impl ScaledContact {
                     CurvatureForm::Kink
                 } else {
                     CurvatureForm::Smooth {
-                        h,
-                        f,
+                        h: a,
+                        f: [1.0, 0.0, 0.0, 0.0],
                         alpha: 0.0,
                         region: Region::Linear,
                         z: [0.0; 4],
@@ -444,20 +472,25 @@ impl ScaledContact {
                 };
             }
             let e4 = mus / mu;
-            let y = [c[1], c[2], c[3] * e4];
-            let b = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
+            let c4 = c[3] * mus / mu;
+            let b = (c[1] * c[1] + c[2] * c[2] + c4 * c4).sqrt();
             if a + mu * b < -tol {
                 return CurvatureForm::Inactive;
             }
             if a + mu * b <= tol || (b - mu * a).abs() <= tol {
                 return CurvatureForm::Kink;
             }
-            if b < mu * a {
+            // Back from x4 = μ g4/μ_s to g4, as `support` does.
+            let spin = |x4: f64| if mus > 0.0 { x4 * mus / mu } else { 0.0 };
+            if b <= mu * a {
                 // h = ‖Ec‖: ∇²h = (E² − (E²c/h)(E²c/h)ᵀ)/h, and E²c/h = f.
+                let h = (a * a + b * b).sqrt();
+                let k = 1.0 / h;
+                let f = [a * k, c[1] * k, c[2] * k, spin(c4 * k)];
                 CurvatureForm::Smooth {
                     h,
                     f,
-                    alpha: 1.0 / h,
+                    alpha: k,
                     region: Region::Ball,
                     z: f,
                 }
@@ -466,13 +499,15 @@ impl ScaledContact {
                     return CurvatureForm::Kink;
                 }
                 // h = (a + μ‖y‖)/k: ∇²h = (μ/k)(E'² − (E'ŷ)(E'ŷ)ᵀ)/b on the c' block.
-                let k = mu / (1.0 + mu * mu).sqrt();
+                let r = 1.0 / (1.0 + mu * mu).sqrt();
+                let k = mu * r / b;
+                let inv = 1.0 / b;
                 CurvatureForm::Smooth {
-                    h,
-                    f,
-                    alpha: k / b,
+                    h: (a + mu * b) * r,
+                    f: [r, c[1] * k, c[2] * k, spin(c4 * k)],
+                    alpha: k,
                     region: Region::Rim,
-                    z: [0.0, y[0] / b, y[1] / b, y[2] / b * e4],
+                    z: [0.0, c[1] * inv, c[2] * inv, c4 * inv * e4],
                 }
             }
         }
@@ -497,7 +532,38 @@ impl ScaledContact {
         out.ger(-scale, &v, &v, 1.0);
     }
 
+    /// As [`ScaledContact::add_wrench_curvature`], into a packed lower triangle (row-major, entry
+    /// `(i, j ≤ i)` at `i(i+1)/2 + j`): `out += αw (G S Gᵀ − (Gz)(Gz)ᵀ)` on the 21 entries a
+    /// symmetric 6×6 has, with no temporary matrix.
+    #[inline]
+    pub fn add_wrench_curvature_packed(
+        &self,
+        alpha: f64,
+        region: Region,
+        z: &[f64; 4],
+        weight: f64,
+        out: &mut [f64; 21],
+    ) {
+        let scale = alpha * weight;
+        if scale == 0.0 {
+            return;
+        }
+        let c = &self.columns;
+        let v: [f64; 6] = std::array::from_fn(|r| {
+            (c[0][r] * z[0] + c[1][r] * z[1]) + (c[2][r] * z[2] + c[3][r] * z[3])
+        });
+        let s = &self.region_packed[region as usize];
+        let mut k = 0;
+        for i in 0..6 {
+            for j in 0..=i {
+                out[k] += scale * (s[k] - v[i] * v[j]);
+                k += 1;
+            }
+        }
+    }
+
     /// `c = G_iᵀu` (public for second-order methods that work per contact).
+    #[inline]
     pub fn dual_of(&self, u: &Wrench) -> Vector4<f64> {
         self.dual(&(*u).into())
     }
@@ -908,5 +974,68 @@ mod tests {
         let b = DualBound::of(&soft, &u, &d);
         assert!(!b.proves_infeasible());
         assert!((b.lower_bound().unwrap() - 50.0).abs() < 1e-12);
+    }
+
+    /// The smooth value and maximizer `curvature_form` gives are `support`'s, bit for bit (the
+    /// Newton polish certifies with them), and the packed curvature is the dense one.
+    #[test]
+    fn the_curvature_form_agrees_with_the_support_function() {
+        let grasp = Grasp::new(vec![
+            Contact::new(0, [-1.0, 0.1, 0.0], [1.0, 0.0, 0.2], 0.5, 0.02).unwrap(),
+            Contact::new(1, [1.0, 0.0, 0.3], [-1.0, 0.1, 0.0], 0.8, 0.0).unwrap(),
+        ])
+        .unwrap();
+        let mut smooth = 0;
+        for normal in [true, false] {
+            let set = WrenchSet::new(
+                &grasp,
+                if normal {
+                    Magnitude::NormalSum
+                } else {
+                    Magnitude::WeightedMax
+                },
+            );
+            for c in set.contacts() {
+                for k in 0..400 {
+                    let t = k as f64 * 0.731;
+                    let v = Vector4::new(
+                        (t * 1.3).sin(),
+                        (t * 2.1).cos() * 0.7,
+                        (t * 0.37).sin() * 1.5,
+                        (t * 3.3).cos(),
+                    );
+                    let (h, f) = c.support(&v, normal);
+                    let CurvatureForm::Smooth {
+                        h: hs,
+                        f: fs,
+                        alpha,
+                        region,
+                        z,
+                    } = c.curvature_form(&v, normal, 1e-9, false)
+                    else {
+                        continue;
+                    };
+                    smooth += 1;
+                    assert_eq!(h.to_bits(), hs.to_bits(), "{v:?}");
+                    for q in 0..4 {
+                        assert_eq!(f[q].to_bits(), fs[q].to_bits(), "{v:?}");
+                    }
+                    let mut dense = Matrix6::zeros();
+                    c.add_wrench_curvature(alpha, region, &z, 0.7, &mut dense);
+                    let mut packed = [0.0; 21];
+                    c.add_wrench_curvature_packed(alpha, region, &z, 0.7, &mut packed);
+                    let mut e = 0;
+                    for i in 0..6 {
+                        for j in 0..=i {
+                            assert!(
+                                (packed[e] - dense[(i, j)]).abs() <= 1e-12 * (1.0 + dense.amax())
+                            );
+                            e += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(smooth > 500, "the draw reaches the smooth regions ({smooth})");
     }
 }

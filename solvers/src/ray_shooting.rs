@@ -60,7 +60,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::normalize::Normalized;
-use crate::oracle::WrenchSet;
+use crate::oracle::{SupportOracle, WrenchSet};
 use crate::solution::{Solution, SolverError, Status, TraceRow};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -173,6 +173,9 @@ impl ForceDistributor for RayShooting {
     }
 }
 
+/// Certified gap of the ±axis answers computed at prepare (only their σ upper bounds matter).
+const AXIS_TOLERANCE: f64 = 1e-6;
+
 /// A grasp prepared for ray shooting: the oracle, a reusable engine workspace, and the trace.
 pub struct RayShootingPrepared {
     set: WrenchSet,
@@ -184,8 +187,20 @@ pub struct RayShootingPrepared {
 impl RayShootingPrepared {
     fn new(set: WrenchSet, settings: RayShootingSettings) -> RayShootingPrepared {
         let m = set.contacts().len();
+        let mut workspace = Workspace::new(m);
+        // The twelve ±axis answers, once per grasp, for the Newton polish's stop (it cancels its
+        // leftover residual with them, docs/method.md §6): only where the polish runs, and only
+        // for a force-closure grasp (otherwise there are none, and the polish stops as before).
+        let engine = settings.engine();
+        if engine.newton_gap > 0.0
+            && engine.tolerance < 0.01 * engine.newton_gap
+            && let Ok(crate::closure::AxisShots::Closure { sigma, forces }) =
+                crate::closure::axis_shots(&set, AXIS_TOLERANCE)
+        {
+            workspace.set_axes(set.fingerprint(), sigma, &forces);
+        }
         RayShootingPrepared {
-            workspace: Workspace::new(m),
+            workspace,
             set,
             settings,
             trace: Vec::new(),

@@ -13,7 +13,9 @@ pub(crate) struct Cholesky6 {
 
 impl Cholesky6 {
     /// `None` unless the 6×6 matrix (lower triangle `a[i][j]`, `j ≤ i`) is positive definite.
-    #[inline]
+    /// (The polish factors packed triangles, [`Cholesky6::factor_packed`]; this form is the
+    /// tests' reference.)
+    #[cfg(test)]
     pub(crate) fn factor(a: &[[f64; 6]; 6]) -> Option<Cholesky6> {
         let mut l = [[0.0; 6]; 6];
         for j in 0..6 {
@@ -28,6 +30,33 @@ impl Cholesky6 {
             l[j][j] = inv;
             for i in j + 1..6 {
                 let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s * inv;
+            }
+        }
+        Some(Cholesky6 { l })
+    }
+
+    /// As [`Cholesky6::factor`], from a packed lower triangle (row-major, entry `(i, j ≤ i)` at
+    /// `i(i+1)/2 + j`).
+    #[inline]
+    pub(crate) fn factor_packed(a: &[f64; 21]) -> Option<Cholesky6> {
+        let at = |i: usize, j: usize| a[i * (i + 1) / 2 + j];
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = at(j, j);
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) {
+                return None;
+            }
+            let inv = 1.0 / d.sqrt();
+            l[j][j] = inv;
+            for i in j + 1..6 {
+                let mut s = at(i, j);
                 for k in 0..j {
                     s -= l[i][k] * l[j][k];
                 }
@@ -134,6 +163,22 @@ mod tests {
         for k in 0..6 {
             assert!((x[k] - reference[k]).abs() <= 1e-12 * reference.amax());
         }
+        // The packed triangle factors to the same solution.
+        let mut packed = [0.0; 21];
+        let mut k = 0;
+        for i in 0..6 {
+            for j in 0..=i {
+                packed[k] = a[(i, j)];
+                k += 1;
+            }
+        }
+        let mut x: [f64; 6] = b.into();
+        let l = Cholesky6::factor_packed(&packed).unwrap();
+        l.forward(&mut x);
+        l.backward(&mut x);
+        for k in 0..6 {
+            assert!((x[k] - reference[k]).abs() <= 1e-12 * reference.amax());
+        }
         // A leading block, as the Schur complement of fewer multipliers uses it.
         let block = a.fixed_view::<3, 3>(0, 0).into_owned();
         let mut y = [1.0, 2.0, 3.0, 0.0, 0.0, 0.0];
@@ -151,6 +196,8 @@ mod tests {
         let mut bad = a;
         bad[(2, 2)] = -1.0;
         assert!(Cholesky6::factor(&lower(&bad)).is_none());
+        packed[5] = -1.0; // entry (2, 2)
+        assert!(Cholesky6::factor_packed(&packed).is_none());
         assert!(Cholesky6::factor_leading(&lower(&bad), 3).is_none());
     }
 }

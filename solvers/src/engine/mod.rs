@@ -260,6 +260,15 @@ pub struct Workspace {
     previous_wrench: Option<Wrench>,
     /// Set when the workspace was last used with this oracle fingerprint.
     fingerprint: Option<u64>,
+    /// Answers for the twelve ±axis wrenches of one set ([`Workspace::set_axes`]).
+    axes: Option<Axes>,
+}
+
+/// The twelve ±axis answers a workspace holds for the polish's stop, and the set they are for.
+struct Axes {
+    fingerprint: u64,
+    sigma: [f64; 12],
+    forces: Vec<[f64; 4]>,
 }
 
 impl Workspace {
@@ -295,7 +304,22 @@ impl Workspace {
             previous_forces: vec![[0.0; 4]; 6 * m],
             previous_wrench: None,
             fingerprint: None,
+            axes: None,
         }
+    }
+
+    /// Gives the Newton polish the answers for the twelve ±axis wrenches of the set with
+    /// `fingerprint` ([`newton::AxisForces`]: `forces` holds `m` per wrench, scaled to σ = 1, and
+    /// `sigma[j]` upper-bounds σ* of wrench j), so that it may stop as soon as its forces, their
+    /// residual cancelled with these, certify the gap ([`newton::Stop::axes`]). Used only with
+    /// that set; the forces are still checked with every answer.
+    pub fn set_axes(&mut self, fingerprint: u64, sigma: [f64; 12], forces: &[[f64; 4]]) {
+        assert_eq!(forces.len(), 12 * self.m, "12 × m axis forces");
+        self.axes = Some(Axes {
+            fingerprint,
+            sigma,
+            forces: forces.to_vec(),
+        });
     }
 
     /// The contact count this workspace is sized for.
@@ -628,6 +652,18 @@ impl Workspace {
         };
         let gap = upper / self.lower.max(f64::MIN_POSITIVE) - 1.0;
         ContactRole::guess(set.magnitude(), &self.carried, upper, gap, &mut self.roles);
+        let fingerprint = oracle.fingerprint();
+        let stop = newton::Stop {
+            axes: self
+                .axes
+                .as_ref()
+                .filter(|a| a.fingerprint == fingerprint)
+                .map(|a| newton::AxisForces {
+                    sigma: a.sigma,
+                    forces: &a.forces,
+                }),
+            ..newton::Stop::certifying(settings.tolerance, self.lower, 0.5 * ANSWER_RESIDUAL)
+        };
         let p = newton::polish(
             oracle,
             d,
@@ -635,7 +671,7 @@ impl Workspace {
             &self.roles,
             upper,
             settings.newton_steps,
-            &newton::Stop::certifying(settings.tolerance, self.lower, 0.5 * ANSWER_RESIDUAL),
+            &stop,
             &mut self.newton,
         )?;
         self.iterations += p.steps;

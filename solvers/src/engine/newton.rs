@@ -36,7 +36,7 @@
 //! other means: it is an accelerator, never the only path to an answer. Iteration counts with and
 //! without it are in `results/2026-12-13-baselines/out/iterations.txt`.
 
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::Vector6;
 
 use super::cholesky6::Cholesky6;
 use crate::model::{Magnitude, Wrench};
@@ -246,8 +246,9 @@ struct Accepted {
 
 /// The KKT residual and Jacobian at one dual point (filled in place by [`evaluate`]).
 struct Kkt {
-    /// `A = Σ_k μ_k Σ_{i∈k} ∇²h_i(u)` (symmetric).
-    a: Matrix6<f64>,
+    /// `A = Σ_k μ_k Σ_{i∈k} ∇²h_i(u)`, a packed lower triangle (entry `(i, j ≤ i)` at
+    /// `i(i+1)/2 + j`).
+    a: [f64; 21],
     /// The columns `g_k = Σ_{i∈k} ∇h_i(u)` of `G`, one per group.
     g: [[f64; 6]; 6],
     r1: [f64; 6],
@@ -265,7 +266,7 @@ struct Kkt {
 impl Kkt {
     fn new() -> Kkt {
         Kkt {
-            a: Matrix6::zeros(),
+            a: [0.0; 21],
             g: [[0.0; 6]; 6],
             r1: [0.0; 6],
             r2: [0.0; 6],
@@ -463,9 +464,14 @@ fn assemble(set: &crate::oracle::WrenchSet, mu: &Vector6<f64>, ws: &mut Workspac
     set.sigma(&ws.forces)
 }
 
-/// The KKT residual and Jacobian at u into `kkt`, and the maximizers in `ws`. An error at a kink
-/// or when an active contact has gone inactive; for a full contact of a max magnitude, it names
-/// the contact.
+/// The KKT residual and Jacobian at u into `kkt`, and the maximizers in `ws`, in one pass over
+/// the contacts that also gives the certificate `h_W(u)`: each contact's dual `G_iᵀu` is formed
+/// once, its exact support value is the smooth piece's value where the contact is active on it
+/// (bit for bit what the oracle computes, see
+/// [`ScaledContact::curvature_form`](crate::oracle::ScaledContact::curvature_form)) and the
+/// oracle's own per-contact support elsewhere, and the curvature goes into a packed triangle. The
+/// evaluation counts as one support-value call of `oracle`. An error at a kink or when an active
+/// contact has gone inactive; for a full contact of a max magnitude, it names the contact.
 #[allow(clippy::too_many_arguments)]
 fn evaluate<O: SupportOracle + ?Sized>(
     oracle: &O,
@@ -480,18 +486,27 @@ fn evaluate<O: SupportOracle + ?Sized>(
     let set = oracle.as_wrench_set().ok_or(None)?;
     let sum = set.magnitude().is_sum();
     let normal = set.magnitude().is_normal();
-    kkt.a = Matrix6::zeros();
+    kkt.a = [0.0; 21];
     kkt.g = [[0.0; 6]; 6];
     kkt.r1 = std::array::from_fn(|r| -d[r]);
     kkt.r2 = [0.0; 6];
+    // h_W(u): the largest contact support value (sum magnitudes), or their sum (max magnitudes),
+    // as `WrenchSet::support_value` forms it.
+    let mut support = 0.0;
     for (i, c) in set.contacts().iter().enumerate() {
+        let dual = c.dual_of(u);
         let group = ws.group[i];
         if group == usize::MAX {
             // Not in the active set: it only bounds the certificate.
             ws.maximizers[i] = [0.0; 4];
+            let h = c.support(&dual, normal).0;
+            support = if sum {
+                f64::max(support, h)
+            } else {
+                support + h
+            };
             continue;
         }
-        let dual = c.dual_of(u);
         // A contact below the maximum sits on the boundary h_i = 0 of its active region: there
         // the smooth piece that meets it (the rim's) is what the equation h_i(u) = 0 is about.
         let partial = target[group] == 0.0;
@@ -510,6 +525,18 @@ fn evaluate<O: SupportOracle + ?Sized>(
             }
             _ => return Err(None),
         };
+        // The certificate never takes the extended rim piece (off its own region it can be
+        // below the true h_i): a partial contact's exact value is the oracle's.
+        let exact = if partial {
+            c.support(&dual, normal).0
+        } else {
+            h
+        };
+        support = if sum {
+            f64::max(support, exact)
+        } else {
+            support + exact
+        };
         ws.maximizers[i] = f;
         // ∇h_i = G_i f, column by column of the contact map.
         let m = &c.map;
@@ -521,14 +548,13 @@ fn evaluate<O: SupportOracle + ?Sized>(
             kkt.r1[r] += weight * g;
         }
         kkt.r2[group] += h;
-        c.add_wrench_curvature(alpha, region, &z, weight, &mut kkt.a);
+        c.add_wrench_curvature_packed(alpha, region, &z, weight, &mut kkt.a);
     }
+    oracle.note_support_value();
     for k in 0..groups {
         kkt.r2[k] -= target[k];
     }
-    // The certificate comes from the oracle itself, never from the smooth pieces above (off its
-    // own region the rim piece of a partial contact can be below the true h_i).
-    kkt.support = oracle.support_value(u);
+    kkt.support = support;
     kkt.balance = norm6(&kkt.r1) / d.norm();
     kkt.residual = kkt.balance
         + kkt.r2[..groups]
@@ -556,48 +582,60 @@ fn norm6(a: &[f64; 6]) -> f64 {
 /// `W = L⁻¹G` and `y = L⁻¹b`, the multipliers solve `(WᵀW) δμ = Wᵀy + r2` and
 /// `δu = L⁻ᵀ(y − W δμ)`: one 6×6 Cholesky factorization, forward substitutions for `b` and the
 /// columns of `G`, one back substitution. Either factorization fails, and so does the step, when
-/// the optimum is degenerate.
+/// the optimum is degenerate. The step is compiled once per group count (1 to 6), so that every
+/// loop has constant bounds.
 fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
-    // Only the first `groups` columns of G are in use.
-    let g = &kkt.g;
-    let mut a = [[0.0; 6]; 6];
-    for i in 0..6 {
-        for j in 0..=i {
-            a[i][j] = kkt.a[(i, j)];
-        }
+    match groups {
+        1 => step_with::<1>(kkt),
+        2 => step_with::<2>(kkt),
+        3 => step_with::<3>(kkt),
+        4 => step_with::<4>(kkt),
+        5 => step_with::<5>(kkt),
+        6 => step_with::<6>(kkt),
+        _ => None,
     }
-    for gk in &g[..groups] {
+}
+
+/// [`newton_step`] for `N` groups.
+#[inline]
+fn step_with<const N: usize>(kkt: &Kkt) -> Option<(Wrench, Vector6<f64>)> {
+    // Only the first N columns of G are in use.
+    let g = &kkt.g;
+    let mut a = kkt.a;
+    for gk in &g[..N] {
+        let mut k = 0;
         for i in 0..6 {
             for j in 0..=i {
-                a[i][j] += gk[i] * gk[j];
+                a[k] += gk[i] * gk[j];
+                k += 1;
             }
         }
     }
-    let l = Cholesky6::factor(&a)?;
+    let l = Cholesky6::factor_packed(&a)?;
     let mut y: [f64; 6] = std::array::from_fn(|r| -kkt.r1[r]);
-    for (gk, r2) in g[..groups].iter().zip(&kkt.r2) {
+    for (gk, r2) in g[..N].iter().zip(&kkt.r2) {
         for r in 0..6 {
             y[r] -= gk[r] * r2;
         }
     }
     l.forward(&mut y);
-    let mut w = [[0.0; 6]; 6];
-    for (wk, gk) in w.iter_mut().zip(&g[..groups]) {
+    let mut w = [[0.0; 6]; N];
+    for (wk, gk) in w.iter_mut().zip(&g[..N]) {
         *wk = *gk;
         l.forward(wk);
     }
     // The Schur complement WᵀW = Gᵀ A'⁻¹ G over the multipliers in use.
     let mut schur = [[0.0; 6]; 6];
     let mut dmu = [0.0; 6];
-    for k in 0..groups {
+    for k in 0..N {
         for j in 0..=k {
             schur[k][j] = dot6(&w[k], &w[j]);
         }
         dmu[k] = dot6(&w[k], &y) + kkt.r2[k];
     }
-    Cholesky6::factor_leading(&schur, groups)?.solve_leading(&mut dmu, groups);
+    Cholesky6::factor_leading(&schur, N)?.solve_leading(&mut dmu, N);
     let mut du = y;
-    for (wk, dm) in w[..groups].iter().zip(&dmu) {
+    for (wk, dm) in w.iter().zip(&dmu) {
         for r in 0..6 {
             du[r] -= wk[r] * dm;
         }
@@ -613,6 +651,8 @@ fn newton_step(kkt: &Kkt, groups: usize) -> Option<(Wrench, Vector6<f64>)> {
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::Matrix6;
+
     use super::*;
 
     /// The Schur-complement step solves the full saddle-point system `[A G; Gᵀ 0]`, with `A`
@@ -626,7 +666,13 @@ mod tests {
         let a = p * (m * m.transpose() + Matrix6::identity()) * p;
         for groups in 1..=6 {
             let mut kkt = Kkt::new();
-            kkt.a = a;
+            let mut k = 0;
+            for i in 0..6 {
+                for j in 0..=i {
+                    kkt.a[k] = a[(i, j)];
+                    k += 1;
+                }
+            }
             for k in 0..groups {
                 kkt.g[k] = std::array::from_fn(|r| {
                     ((r * 3 + k * 11) % 7) as f64 * 0.25 - 0.6 + if r == k { 1.0 } else { 0.0 }

@@ -118,4 +118,8 @@ impl<O: SupportOracle + ?Sized> SupportOracle for Counted<'_, O> {
     fn as_wrench_set(&self) -> Option<&WrenchSet> {
         self.oracle.as_wrench_set()
     }
+    fn note_support_value(&self) {
+        self.calls.set(self.calls.get() + 1);
+        self.oracle.note_support_value()
+    }
 }

@@ -8,13 +8,19 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::engine::{self, EngineSettings, Observer, Progress, Start, TraceRecorder, Workspace};
+use crate::engine::newton::{self, ContactRole};
+use crate::engine::{
+    self, ANSWER_CONE, ANSWER_RESIDUAL, Counted, EngineSettings, Observer, Progress, Start,
+    TraceRecorder, Workspace,
+};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::normalize::Normalized;
 use crate::oracle::{SupportOracle, WrenchSet};
 use crate::solution::{Solution, SolverError, Status, TraceRow};
 use crate::solver::{ForceDistributor, PreparedGrasp};
+use crate::verify::verify_scaled;
 
+use super::query::Certified;
 use super::{Hierarchy, HierarchySettings, Locator, QueryWorkspace, build};
 
 /// The hierarchy as a method of the registry: builds (or is given) a hierarchy per grasp.
@@ -123,9 +129,76 @@ struct Refinement {
     cols: nalgebra::Matrix6<f64>,
     column_forces: Vec<[f64; 4]>,
     inverse: nalgebra::Matrix6<f64>,
+    /// Refine by the Newton polish straight from the located facet first (see
+    /// [`Refinement::newton_first`]), the engine only when that fails.
+    newton_first: bool,
+    newton: newton::Workspace,
+    roles: Vec<ContactRole>,
+    carried: Vec<f64>,
 }
 
 impl Refinement {
+    /// The Newton polish straight from the located facet: from its certificate's dual point
+    /// `u_F / h_W(u_F)`, with the roles its forces (`facet_forces`) name, its σ as the upper
+    /// bound and its certificate as the first lower bound, stopping once the forces (their
+    /// residual cancelled with the ±axis answers) certify the tolerance. `(σ, lower, steps)` when
+    /// the polished forces, left in `self.newton`, certify it and pass the engine's answer
+    /// checks (equilibrium and cones, recomputed through the oracle); otherwise the Newton steps
+    /// spent, and the caller refines by the engine as before.
+    fn newton_first(
+        &mut self,
+        oracle: &Counted<WrenchSet>,
+        d: &Wrench,
+        dual: &Wrench,
+        facet_forces: &[[f64; 4]],
+        cert: &Certified,
+        axes: newton::AxisForces<'_>,
+    ) -> Result<(f64, f64, usize), usize> {
+        let set = oracle.as_wrench_set().ok_or(0usize)?;
+        let normal = set.magnitude().is_normal();
+        for (w, (c, f)) in self
+            .carried
+            .iter_mut()
+            .zip(set.contacts().iter().zip(facet_forces))
+        {
+            *w = c.magnitude(f, normal);
+        }
+        ContactRole::guess(
+            set.magnitude(),
+            &self.carried,
+            cert.upper,
+            cert.gap,
+            &mut self.roles,
+        );
+        let tolerance = self.settings.tolerance;
+        let stop = newton::Stop {
+            axes: Some(axes),
+            ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
+        };
+        let p = newton::polish(
+            oracle,
+            d,
+            dual,
+            &self.roles,
+            cert.upper,
+            self.settings.newton_steps,
+            &stop,
+            &mut self.newton,
+        )
+        .ok_or(0usize)?;
+        let lower = p.lower.max(cert.lower);
+        let sigma = p
+            .sigma
+            .filter(|&s| s <= lower * (1.0 + tolerance))
+            .ok_or(p.steps)?;
+        let check = verify_scaled(set, d, self.newton.forces());
+        if check.residual <= ANSWER_RESIDUAL && check.cone_violation <= ANSWER_CONE {
+            Ok((sigma, lower, p.steps))
+        } else {
+            Err(p.steps)
+        }
+    }
+
     /// Cold ray shooting, which needs nothing from the structure: the answer to a query the
     /// structure cannot certify, or whose refinement from the located facet stalls.
     fn cold<V: Observer + ?Sized>(
@@ -190,14 +263,31 @@ impl HierarchyPrepared {
             }
             e => e,
         })?;
+        // The engine's polish cancels its residual with the hierarchy's ±axis answers.
+        let mut engine = Workspace::new(m);
+        let axes = hierarchy.axis_forces();
+        engine.set_axes(
+            hierarchy.wrench_set().fingerprint(),
+            axes.sigma,
+            axes.forces,
+        );
+        // Newton first from the facet where it pays (results/2026-12-17-speed): sum magnitudes,
+        // whose roles the facet's forces name well, at tolerances where the engine would polish
+        // anyway. At loose tolerances a few pivots are cheaper; for max magnitudes the roles at
+        // the maximum guessed from a facet's forces are too often wrong.
+        let newton_first = hierarchy.wrench_set().magnitude().is_sum() && refine.newton_gap > 0.0;
         Ok(HierarchyPrepared {
             workspace: QueryWorkspace::new(m),
             refinement: Refinement {
                 settings: refine,
-                engine: Workspace::new(m),
+                engine,
                 cols: nalgebra::Matrix6::zeros(),
                 column_forces: vec![[0.0; 4]; 6 * m],
                 inverse: nalgebra::Matrix6::zeros(),
+                newton_first,
+                newton: newton::Workspace::new(m),
+                roles: vec![ContactRole::Idle; m],
+                carried: vec![0.0; m],
             },
             hierarchy,
             settings,
@@ -374,11 +464,47 @@ impl HierarchyPrepared {
             out.set_time(start.elapsed());
             return Ok(());
         }
+        let r = &mut self.refinement;
+        let dual = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
+        let mut attempt_steps = 0;
+        if r.newton_first {
+            // Newton straight from the facet (docs/method.md §7.6); the engine if it fails.
+            let counted = Counted::new(set);
+            let polished = r.newton_first(
+                &counted,
+                &d,
+                &dual,
+                &self.workspace.forces,
+                &cert,
+                h.axis_forces(),
+            );
+            out.oracle_calls += counted.calls();
+            match polished {
+                Ok((sigma, lower, steps)) => {
+                    let lower = lower.min(sigma);
+                    out.iterations = steps;
+                    out.sigma = Some(sigma);
+                    out.upper_bound = Some(sigma);
+                    out.lower_bound = Some(lower);
+                    set.write_contact_forces(r.newton.forces(), &mut out.contacts);
+                    observer.observe(&Progress {
+                        iterations: steps,
+                        oracle_calls: out.oracle_calls,
+                        lower_bound: lower,
+                        upper_bound: Some(sigma),
+                    });
+                    self.counters.newton += 1;
+                    out.set_time(start.elapsed());
+                    return Ok(());
+                }
+                Err(steps) => attempt_steps = steps,
+            }
+        }
         // Refine: the engine from the located facet, its basis and stored inverse, with the
         // facet's certificate as the first lower bound (docs/method.md §7.6).
-        let r = &mut self.refinement;
         h.leaf_factored(loc.leaf, &mut r.cols, &mut r.column_forces, &mut r.inverse);
         let lower = cert.lower;
+        let calls = out.oracle_calls;
         let report = engine::shoot(
             set,
             &d,
@@ -386,11 +512,11 @@ impl HierarchyPrepared {
                 points: &r.cols,
                 forces: &r.column_forces,
                 inverse: &r.inverse,
-                dual: Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support,
+                dual,
             }),
             &r.settings,
             &mut r.engine,
-            &mut AfterCertificate { observer, calls: 1 },
+            &mut AfterCertificate { observer, calls },
         )?;
         if report.polished {
             self.counters.newton += 1;
@@ -398,6 +524,7 @@ impl HierarchyPrepared {
             self.counters.pivots += 1;
         }
         report.write_into(set, self.refinement.engine.forces(), out);
+        out.iterations += attempt_steps;
         if matches!(out.status, Status::Stalled | Status::NumericalFailure) {
             // A refinement that stalls from the located facet (a facet that fits the set badly,
             // as in a forged file) falls back to a cold solve, which needs nothing from the
