@@ -472,25 +472,23 @@ impl ScaledContact {
                 };
             }
             let e4 = mus / mu;
-            let c4 = c[3] * mus / mu;
-            let b = (c[1] * c[1] + c[2] * c[2] + c4 * c4).sqrt();
+            let y = [c[1], c[2], c[3] * e4];
+            let b = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
             if a + mu * b < -tol {
                 return CurvatureForm::Inactive;
             }
             if a + mu * b <= tol || (b - mu * a).abs() <= tol {
                 return CurvatureForm::Kink;
             }
-            // Back from x4 = μ g4/μ_s to g4, as `support` does.
-            let spin = |x4: f64| if mus > 0.0 { x4 * mus / mu } else { 0.0 };
-            if b <= mu * a {
+            // The value and maximizer are `support`'s own (its `b` rounds differently from this
+            // one, which classifies the point and shapes the curvature).
+            let (h, f) = self.support(c, normal);
+            if b < mu * a {
                 // h = ‖Ec‖: ∇²h = (E² − (E²c/h)(E²c/h)ᵀ)/h, and E²c/h = f.
-                let h = (a * a + b * b).sqrt();
-                let k = 1.0 / h;
-                let f = [a * k, c[1] * k, c[2] * k, spin(c4 * k)];
                 CurvatureForm::Smooth {
                     h,
                     f,
-                    alpha: k,
+                    alpha: 1.0 / h,
                     region: Region::Ball,
                     z: f,
                 }
@@ -499,15 +497,13 @@ impl ScaledContact {
                     return CurvatureForm::Kink;
                 }
                 // h = (a + μ‖y‖)/k: ∇²h = (μ/k)(E'² − (E'ŷ)(E'ŷ)ᵀ)/b on the c' block.
-                let r = 1.0 / (1.0 + mu * mu).sqrt();
-                let k = mu * r / b;
-                let inv = 1.0 / b;
+                let k = mu / (1.0 + mu * mu).sqrt();
                 CurvatureForm::Smooth {
-                    h: (a + mu * b) * r,
-                    f: [r, c[1] * k, c[2] * k, spin(c4 * k)],
-                    alpha: k,
+                    h,
+                    f,
+                    alpha: k / b,
                     region: Region::Rim,
-                    z: [0.0, c[1] * inv, c[2] * inv, c4 * inv * e4],
+                    z: [0.0, y[0] / b, y[1] / b, y[2] / b * e4],
                 }
             }
         }
@@ -548,15 +544,18 @@ impl ScaledContact {
         if scale == 0.0 {
             return;
         }
+        // The dense form's arithmetic, operation for operation (nalgebra's gemv and ger), so that
+        // the two agree bit for bit: the polish's iterates, and the axis points a hierarchy build
+        // starts from, do not depend on which is used.
         let c = &self.columns;
         let v: [f64; 6] = std::array::from_fn(|r| {
-            (c[0][r] * z[0] + c[1][r] * z[1]) + (c[2][r] * z[2] + c[3][r] * z[3])
+            ((z[0] * c[0][r] + z[1] * c[1][r]) + z[2] * c[2][r]) + z[3] * c[3][r]
         });
         let s = &self.region_packed[region as usize];
         let mut k = 0;
         for i in 0..6 {
             for j in 0..=i {
-                out[k] += scale * (s[k] - v[i] * v[j]);
+                out[k] = (out[k] + s[k] * scale) + (-scale * v[j]) * v[i];
                 k += 1;
             }
         }
@@ -977,7 +976,8 @@ mod tests {
     }
 
     /// The smooth value and maximizer `curvature_form` gives are `support`'s, bit for bit (the
-    /// Newton polish certifies with them), and the packed curvature is the dense one.
+    /// Newton polish certifies with them), and the packed curvature is the dense one, bit for
+    /// bit.
     #[test]
     fn the_curvature_form_agrees_with_the_support_function() {
         let grasp = Grasp::new(vec![
@@ -1027,15 +1027,16 @@ mod tests {
                     let mut e = 0;
                     for i in 0..6 {
                         for j in 0..=i {
-                            assert!(
-                                (packed[e] - dense[(i, j)]).abs() <= 1e-12 * (1.0 + dense.amax())
-                            );
+                            assert_eq!(packed[e].to_bits(), dense[(i, j)].to_bits(), "{v:?}");
                             e += 1;
                         }
                     }
                 }
             }
         }
-        assert!(smooth > 500, "the draw reaches the smooth regions ({smooth})");
+        assert!(
+            smooth > 500,
+            "the draw reaches the smooth regions ({smooth})"
+        );
     }
 }
