@@ -553,9 +553,9 @@ impl ScaledContact {
         });
         let s = &self.region_packed[region as usize];
         let mut k = 0;
-        for i in 0..6 {
-            for j in 0..=i {
-                out[k] = (out[k] + s[k] * scale) + (-scale * v[j]) * v[i];
+        for (i, vi) in v.iter().enumerate() {
+            for vj in &v[..=i] {
+                out[k] = (out[k] + s[k] * scale) + (-scale * vj) * vi;
                 k += 1;
             }
         }
