@@ -450,8 +450,11 @@ fn iteration_limit_reports_bounds_so_far() {
 
 #[test]
 fn newton_polish_makes_answers_exact_and_cold_solves_shorter() {
-    // With the polish, most cold solves end on the KKT point itself: a certified gap at rounding
-    // level, in fewer iterations than the simplex alone needs for the requested 1e-9.
+    // With the polish, cold solves take fewer iterations than the simplex alone needs for the
+    // requested 1e-9, and many end on the KKT point itself (a certified gap at rounding level).
+    // Since the polish cancels its leftover residual with the ±axis answers (docs/method.md
+    // §6.6), it stops as soon as its forces certify the requested gap, so not all do: 59% under
+    // normal-sum and 49% under normal-max on this draw (before the cancellation: more than half).
     let grasps = GraspSampler::default().sample_many(41, 4).unwrap();
     for magnitude in Magnitude::ALL {
         let (mut exact, mut total) = (0, 0);
@@ -486,7 +489,7 @@ fn newton_polish_makes_answers_exact_and_cold_solves_shorter() {
         let (mw, mo) = (with[with.len() / 2], without[without.len() / 2]);
         eprintln!("{magnitude}: {exact}/{total} exact; median iterations {mw} with, {mo} without");
         assert!(
-            2 * exact > total,
+            3 * exact > total,
             "{magnitude}: only {exact}/{total} polished to rounding"
         );
         assert!(
