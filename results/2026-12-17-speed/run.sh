@@ -31,6 +31,11 @@ for v in before after; do
     normal-max:1e-6:only normal-max:1e-6:rs-only normal-max:1e-2:only normal-max:1e-2:rs-only \
     >> "$out/callgrind.txt"
 done
+# In-process medians (the hierarchy's build at native speed, so the same structure before/after):
+for r in 1 2; do for v in before after; do
+  if [ $v = before ]; then bin=$pbefore; else bin=$pafter; fi
+  echo "== $v normal-sum 1e-6"; "$bin" normal-sum 1e-6 - hot | sed -n 3,6p
+done; done > "$out/profile-hot-normal-sum-1e-6.txt"
 # The refinement's choice at 1e-2 (Newton first from the facet forced by NEWTON_BELOW=1):
 for mag in normal-sum normal-max; do
   NEWTON_BELOW=1 "$here/callgrind.sh" "$pafter" after-newton-below-1 /tmp/speed-callgrind \
