@@ -24,13 +24,15 @@ mod hierarchy;
 mod solver;
 
 /// Every status, in the order of their integer codes in `Batch.status` (`STATUS_NAMES[code]`).
-const STATUSES: [Status; 6] = [
+const STATUSES: [Status; 8] = [
     Status::Solved,
     Status::ReducedAccuracy,
     Status::Infeasible,
     Status::IterationLimit,
     Status::Stalled,
     Status::NumericalFailure,
+    Status::Approximate,
+    Status::Relaxed,
 ];
 
 /// The integer code of a status: its index in [`STATUSES`]. The match is exhaustive so that a
@@ -43,6 +45,8 @@ fn status_code(status: Status) -> u8 {
         Status::IterationLimit => 3,
         Status::Stalled => 4,
         Status::NumericalFailure => 5,
+        Status::Approximate => 6,
+        Status::Relaxed => 7,
     }
 }
 

@@ -584,12 +584,14 @@ impl PySolver {
 
 /// The answer of one solve, in the grasp's units.
 ///
-/// ``status`` (``"solved"``, ``"reduced-accuracy"``, ``"infeasible"``, ``"iteration-limit"``,
-/// ``"stalled"``, ``"numerical-failure"``); ``sigma`` of the forces; certified bounds ``lower`` ≤
+/// ``status`` (``"solved"``: σ within the accuracy of σ*; ``"approximate"``: feasible forces with
+/// certified bounds further apart; ``"relaxed"``: σ a certified lower bound, forces outside the
+/// cones; ``"reduced-accuracy"``, ``"infeasible"``, ``"iteration-limit"``, ``"stalled"``,
+/// ``"numerical-failure"``; the README's status table); ``sigma`` of the forces; certified bounds ``lower`` ≤
 /// σ* ≤ ``upper`` (``None`` where the method certifies none); the per-contact ``forces`` ``(m,
 /// 3)`` (object frame), ``normal_forces`` ``(m,)``, ``tangential`` ``(m, 2)`` and ``spins``
 /// ``(m,)`` (``None`` when no forces were found); for an infeasible wrench, ``certificate``: a
-/// direction ``u`` with ``h_W(u) ≈ 0 < uᵀd``; ``iterations``, ``oracle_calls``, ``time_s``.
+/// unit direction ``u`` (dual to grasp-unit wrenches) with ``h_W(u) ≈ 0 < uᵀd``; ``iterations``, ``oracle_calls``, ``time_s``.
 /// ``verify()`` recomputes residual, cone violation and σ from the forces alone.
 #[pyclass(frozen, name = "Solution", module = "graspforce")]
 pub struct PySolution {
@@ -656,7 +658,8 @@ impl PySolution {
         status_code(self.status)
     }
 
-    /// Solved, at full or reduced accuracy.
+    /// ``status == "solved"``: σ within the accuracy of σ* (``approximate``, ``relaxed`` and
+    /// ``reduced-accuracy`` answers are not).
     #[getter]
     fn solved(&self) -> bool {
         self.status.is_solved()

@@ -51,8 +51,21 @@ def test_linearized_lps_bracket_the_closed_forms(magnitude):
             continue
         inner = gf.prepare(grasp, magnitude=mag, method="lp-inner").solve(wrench)
         outer = gf.prepare(grasp, magnitude=mag, method="lp-outer").solve(wrench)
-        assert inner.status == "solved" and outer.status == "solved", (inner, outer)
-        assert outer.sigma <= expected * (1 + 1e-7) <= inner.sigma * (1 + 2e-7), (outer, inner)
+        # Certified answers, solved only within the accuracy: the inner LP's feasible forces are
+        # `approximate` when its bounds are further apart, the outer LP's forces outside the cones
+        # `relaxed` with σ its certified lower bound.
+        assert inner.status in ("solved", "approximate"), inner
+        assert outer.status in ("solved", "approximate", "relaxed"), outer
+        assert inner.solved == (inner.status == "solved")
+        assert expected * (1 + 1e-7) <= inner.sigma * (1 + 2e-7), inner
+        if inner.status == "approximate":
+            assert inner.lower <= expected * (1 + 1e-7) <= inner.upper * (1 + 2e-7), inner
+            assert inner.upper / inner.lower - 1 > 1e-6, inner
+        if outer.status == "relaxed":
+            assert outer.sigma == outer.lower and outer.upper is None, outer
+            assert outer.sigma <= expected * (1 + 1e-7), outer
+        else:
+            assert outer.sigma >= expected * (1 - 1e-6), outer
         assert outer.lower <= expected * (1 + 1e-7) and inner.lower <= expected * (1 + 1e-7)
         # The inner LP's forces are truly feasible; the outer LP's satisfy equilibrium only.
         check_forces(grasp, wrench, inner, mag, tol=1e-6)
@@ -73,11 +86,13 @@ def test_hard_pinch_cannot_twist_and_certifies_it(method):
     assert sol.forces is None and sol.sigma is None
     u = sol.certificate
     assert u is not None and u.shape == (6,)
-    # The certificate separates: positive along the (scaled) wrench.
-    assert u[3] > 0, u
+    # The certificate separates: positive along the wrench. It is unique here (τ_x is the one
+    # thing the pinch cannot do), and every method gives it with unit length.
+    assert abs(np.linalg.norm(u) - 1.0) <= 1e-12, u
+    np.testing.assert_allclose(u, [0, 0, 0, 1, 0, 0], atol=1e-6)
     # A force along z still has its closed form.
     sol = solver.solve([0, 0, 1, 0, 0, 0])
-    assert sol.solved
+    assert sol.status in ("solved", "approximate", "relaxed"), sol
     assert abs(sol.sigma - 2.0) <= 0.1
 
 

@@ -225,11 +225,6 @@ impl Clarabel {
         &self.solver.solution.z
     }
 
-    /// Objective value of the last solve.
-    pub fn objective(&self) -> f64 {
-        self.solver.solution.obj_val
-    }
-
     /// Interior-point iterations of the last solve.
     pub fn iterations(&self) -> usize {
         self.solver.solution.iterations as usize
@@ -291,6 +286,9 @@ pub(crate) trait UnitSolve: PreparedGrasp {
         scale: f64,
         out: &mut Solution,
     ) -> Result<(), SolverError>;
+
+    /// The relative accuracy a `solved` answer is certified to (`100 τ`).
+    fn accuracy(&self) -> f64;
 }
 
 /// The `solve_into` of every clarabel-backed solver: the wrench checked, the zero wrench answered
@@ -312,7 +310,7 @@ pub(crate) fn solve_scaled<S: UnitSolve>(
     } else {
         solver.solve_unit(&(d / scale), scale, out)?;
     }
-    normalized.restore(out);
+    normalized.restore(solver.wrench_set(), solver.accuracy(), out);
     out.set_time(start.elapsed());
     Ok(())
 }

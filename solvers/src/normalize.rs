@@ -15,7 +15,8 @@
 //! outside [`WRENCH_RANGE`] is an error, since its forces would leave the normal range of `f64`
 //! (subnormal forces lose the digits `verify` checks; forces near `f64::MAX` overflow σ). Every
 //! answer then passes `Solution::seal`, which makes a `solved` status with a NaN or infinite σ,
-//! bound or force impossible.
+//! bound or force impossible, a `solved` status outside its accuracy impossible (it becomes
+//! `approximate`), and gives every infeasibility certificate unit length.
 
 use crate::model::Wrench;
 use crate::oracle::WrenchSet;
@@ -97,8 +98,10 @@ impl Normalized {
     }
 
     /// Brings the answer for [`Normalized::wrench`] back to the caller's wrench (σ, bounds and
-    /// forces times `2ᵏ`; certificates are directions and stay), then seals it.
-    pub fn restore(&self, out: &mut Solution) {
+    /// forces times `2ᵏ`; certificates are directions and stay), then seals it
+    /// ([`Solution::seal`]: `solved` only within `accuracy`, the method's requested tolerance
+    /// or stated accuracy; certificates of unit length with their closest contact, on `set`).
+    pub fn restore(&self, set: &WrenchSet, accuracy: f64, out: &mut Solution) {
         let e = self.exponent;
         if e != 0 {
             let scale = |x: &mut f64| *x = times_pow2(*x, e);
@@ -115,7 +118,7 @@ impl Normalized {
                 c.force.iter_mut().for_each(scale);
             }
         }
-        out.seal();
+        out.seal(set, accuracy);
     }
 
     /// A value of the normalized problem (a trace's bound) in the caller's scale.
@@ -156,6 +159,11 @@ mod tests {
             spin: 0.0,
             force: [1.0, 0.0, 0.0],
         };
+        let grasp = crate::model::Grasp::new(vec![
+            crate::model::Contact::new(0, [0.0; 3], [0.0, 0.0, 1.0], 0.5, 0.0).unwrap(),
+        ])
+        .unwrap();
+        let set = WrenchSet::new(&grasp, crate::model::Magnitude::NormalSum);
         for (sigma, lower, upper, normal_force) in [
             (f64::NAN, 1.0, 1.0, 1.0),
             (f64::INFINITY, 1.0, f64::INFINITY, 1.0),
@@ -174,7 +182,7 @@ mod tests {
                 wrench: Wrench::zeros(),
                 exponent: 3,
             }
-            .restore(&mut out);
+            .restore(&set, 1e-6, &mut out);
             let finite = |x: Option<f64>| x.is_none_or(f64::is_finite);
             assert!(finite(out.sigma) && finite(out.lower_bound) && finite(out.upper_bound));
             let bad = !sigma.is_finite() || !normal_force.is_finite();

@@ -293,7 +293,7 @@ impl RayShootingPrepared {
             report
         };
         self.write(&report, out);
-        normalized.restore(out);
+        normalized.restore(&self.set, self.settings.tolerance, out);
         for row in &mut self.trace {
             row.lower_bound = normalized.restore_value(row.lower_bound);
             row.upper_bound = row.upper_bound.map(|x| normalized.restore_value(x));

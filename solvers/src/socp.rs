@@ -187,6 +187,10 @@ impl SocpPrepared {
 }
 
 impl UnitSolve for SocpPrepared {
+    fn accuracy(&self) -> f64 {
+        self.accuracy
+    }
+
     /// One clarabel solve for the unit wrench `unit = d/‖d‖` (scaled), its answer scaled back by
     /// `scale = ‖d‖` and judged by its certificates (see the module docs).
     fn solve_unit(
@@ -208,6 +212,11 @@ impl UnitSolve for SocpPrepared {
         } else {
             match claim {
                 ClarabelClaim::IterationLimit => Status::IterationLimit,
+                // Forces feasible to the accuracy with a certified lower bound further away:
+                // both bounds certified, the gap too large.
+                _ if accuracy.feasible_to(self.accuracy) && lower.is_some() => {
+                    Status::Approximate
+                }
                 // A claimed optimum (or a stalled iterate) whose certificate falls short of the
                 // stated accuracy is still an answer if its forces are usable; its σ and lower
                 // bound say how far apart they are.
@@ -217,6 +226,9 @@ impl UnitSolve for SocpPrepared {
         };
         forces.iter_mut().flatten().for_each(|x| *x *= scale);
         out.sigma = Some(sigma * scale);
+        if out.status == Status::Approximate {
+            out.upper_bound = out.sigma;
+        }
         out.contacts = self.set.to_contact_forces(&forces);
         Ok(())
     }

@@ -11,20 +11,49 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{ContactForce, Wrench};
+use crate::oracle::WrenchSet;
 
-/// How a solve ended.
+/// How a solve ended, and what it promises about σ* and the forces. The same promise from every
+/// solver (docs/method.md §"What a status promises", the README's status table); "accuracy" is
+/// [`Solution::accuracy`], the requested tolerance or the method's stated accuracy, and "within
+/// the accuracy" for forces means an equilibrium residual and a cone violation relative to σ no
+/// larger than it (what [`crate::verify()`] recomputes).
+///
+/// | status | σ | bounds | forces |
+/// |---|---|---|---|
+/// | `solved` | within the accuracy of σ*: `|σ − lower| ≤ accuracy · max(σ, lower)` | lower certified | balance d, in the cones, within the accuracy |
+/// | `approximate` | σ of feasible forces, an upper bound, further from σ* than the accuracy | certified `lower ≤ σ* ≤ upper` | balance d, in the cones, within the accuracy |
+/// | `relaxed` | the certified lower bound (σ = `lower_bound`), not the σ of any feasible forces | lower only | the relaxation's: balance d, **outside** the cones |
+/// | `reduced-accuracy` | σ of forces feasible only to 1e-6 | as reported | usable, not to the accuracy |
+/// | `infeasible` | none | none | none; `certificate` proves it |
+/// | `iteration-limit`, `stalled` | the best so far, if any | as reported | the best so far, if any |
+/// | `numerical-failure` | nothing to trust beyond `verify` | as reported | as reported |
+///
+/// [`Solution::seal`] holds every solver to the first row: a `solved` answer whose certified gap
+/// is not within its accuracy is reported `approximate` (with both bounds) instead.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
-    /// Optimal to the method's stated accuracy, as checked from its certificates; the forces are
-    /// feasible up to that accuracy.
+    /// σ is within the accuracy of σ*, as certified: a lower bound with `|σ − lower| ≤
+    /// accuracy · max(σ, lower)`; the forces balance the wrench and lie in the cones to that
+    /// accuracy.
     Solved,
-    /// An answer whose certificates fall short of the stated accuracy (for the clarabel-backed
-    /// methods: σ and the certified lower bound further apart than the accuracy, forces still
-    /// usable); σ and the bounds say how far.
+    /// The forces are feasible (to the accuracy) and `lower_bound ≤ σ* ≤ upper_bound = σ` are
+    /// both certified, but they are further apart than the accuracy: the linearized inner LP's
+    /// usual answer. The relative gap says how far σ can be from σ*.
+    Approximate,
+    /// A relaxation's answer (the outer LP): σ is the certified *lower bound* on σ*
+    /// (`sigma == lower_bound`), no upper bound is claimed, and the forces are the relaxation's —
+    /// they balance the wrench but leave the true friction cones (`verify`'s cone violation says
+    /// by how much). Never a σ below its own lower bound.
+    Relaxed,
+    /// An answer whose forces are usable (feasible to 1e-6) but whose certificates fall short of
+    /// the accuracy (for the clarabel-backed methods: a residual or cone violation above it); σ
+    /// and the bounds say how far.
     ReducedAccuracy,
-    /// No forces in the friction cones balance the wrench; `certificate` holds a direction `u`
-    /// with `h_W(u) ≈ 0 < uᵀd`, on the scale of [`DualBound`](crate::DualBound).
+    /// No forces in the friction cones balance the wrench; `certificate` holds a unit direction
+    /// `u` (dual to grasp-unit wrenches) with `h_W(u) ≈ 0 < uᵀd`: no contact force has a
+    /// positive component along it, and `closest_contact` names the contact that comes closest.
     Infeasible,
     /// The iteration limit was reached; the bounds and forces so far are reported.
     IterationLimit,
@@ -36,10 +65,24 @@ pub enum Status {
 }
 
 impl Status {
+    /// Every status, in a fixed order.
+    pub const ALL: [Status; 8] = [
+        Status::Solved,
+        Status::Approximate,
+        Status::Relaxed,
+        Status::ReducedAccuracy,
+        Status::Infeasible,
+        Status::IterationLimit,
+        Status::Stalled,
+        Status::NumericalFailure,
+    ];
+
     /// Kebab-case name as in JSON output.
     pub fn name(self) -> &'static str {
         match self {
             Status::Solved => "solved",
+            Status::Approximate => "approximate",
+            Status::Relaxed => "relaxed",
             Status::ReducedAccuracy => "reduced-accuracy",
             Status::Infeasible => "infeasible",
             Status::IterationLimit => "iteration-limit",
@@ -48,9 +91,18 @@ impl Status {
         }
     }
 
-    /// Solved, at full or reduced accuracy.
+    /// `solved` only: σ within the accuracy of σ*. What success rates count.
     pub fn is_solved(self) -> bool {
-        matches!(self, Status::Solved | Status::ReducedAccuracy)
+        self == Status::Solved
+    }
+
+    /// An answer with a σ and forces meant to be used or measured: `solved`, `approximate`,
+    /// `relaxed` (a lower bound, forces outside the cones) or `reduced-accuracy`.
+    pub fn has_answer(self) -> bool {
+        matches!(
+            self,
+            Status::Solved | Status::Approximate | Status::Relaxed | Status::ReducedAccuracy
+        )
     }
 }
 
@@ -118,9 +170,17 @@ pub struct Solution {
     pub oracle_calls: usize,
     /// Wall time of the solve (not of the preparation), in microseconds.
     pub time_us: f64,
-    /// For `infeasible`: a wrench direction `u` (dual to grasp-unit wrenches) with
-    /// `h_W(u) ≈ 0 < uᵀd`.
+    /// For `infeasible`: a wrench direction `u = (u_f, u_τ)` dual to grasp-unit wrenches
+    /// (`uᵀw = u_f·f + u_τ·τ`, torques about the grasp file's origin), of unit Euclidean length,
+    /// with `h_W(u) ≈ 0 < uᵀd`: no force the contacts can apply has a positive component along
+    /// it, and the wrench has. `u_f` is dimensionless, `u_τ` per grasp length unit. Normalised in
+    /// one place ([`Solution::seal`]), whichever solver found it.
     pub certificate: Option<[f64; 6]>,
+    /// For `infeasible`: the contact that comes closest to pushing along the certificate.
+    pub closest_contact: Option<ClosestContact>,
+    /// The relative accuracy `solved` was judged against: the requested tolerance, or the
+    /// method's stated accuracy (`100 τ` for the clarabel-backed methods).
+    pub accuracy: Option<f64>,
     /// Facets of a precomputed polytope examined to locate the answer (0 for methods without one).
     pub facets_visited: usize,
     /// The certified relative gap of the located facet, before any refinement (methods with a
@@ -141,6 +201,8 @@ impl Solution {
             oracle_calls: 0,
             time_us: 0.0,
             certificate: None,
+            closest_contact: None,
+            accuracy: None,
             facets_visited: 0,
             located_gap: None,
         }
@@ -170,10 +232,18 @@ impl Solution {
     }
 
     /// The one check every method's answer passes on its way out (`normalize::Normalized::
-    /// restore`): a bound that is not finite certifies nothing and is dropped; σ or forces that
-    /// are not finite are no answer, and a `solved` (or reduced-accuracy) status without a
-    /// finite answer becomes `numerical-failure`. So `solved` with NaN or ∞ cannot be reported.
-    pub(crate) fn seal(&mut self) {
+    /// restore`), which holds every solver to what its [`Status`] promises:
+    ///
+    /// * a bound that is not finite certifies nothing and is dropped; σ or forces that are not
+    ///   finite are no answer, and a status that promises an answer without a finite one becomes
+    ///   `numerical-failure` (so `solved` with NaN or ∞ cannot be reported);
+    /// * `solved` needs a certified lower bound within `accuracy` of σ
+    ///   (`|σ − lower| ≤ accuracy · max(σ, lower)`); otherwise it is `approximate`, with σ as its
+    ///   upper bound;
+    /// * an infeasibility certificate is scaled to unit length (grasp units, `uᵀd > 0` kept) and
+    ///   the contact closest to pushing along it is recorded.
+    pub(crate) fn seal(&mut self, set: &WrenchSet, accuracy: f64) {
+        self.accuracy = Some(accuracy);
         for bound in [&mut self.lower_bound, &mut self.upper_bound] {
             if bound.is_some_and(|x| !x.is_finite()) {
                 *bound = None;
@@ -187,8 +257,28 @@ impl Solution {
             self.sigma = None;
             self.contacts.clear();
         }
-        if self.status.is_solved() && (self.sigma.is_none() || self.contacts.is_empty()) {
+        if self.status.has_answer() && (self.sigma.is_none() || self.contacts.is_empty()) {
             self.status = Status::NumericalFailure;
+        }
+        if self.status == Status::Solved {
+            let sigma = self.sigma.unwrap_or(f64::NAN);
+            let within = self
+                .lower_bound
+                .is_some_and(|lo| (sigma - lo).abs() <= accuracy * sigma.max(lo));
+            if !within {
+                self.status = Status::Approximate;
+                self.upper_bound = self.upper_bound.or(self.sigma);
+            }
+        }
+        self.closest_contact = None;
+        if let Some(u) = self.certificate {
+            match normalize_certificate(u) {
+                Some(unit) => {
+                    self.certificate = Some(unit);
+                    self.closest_contact = closest_contact(set, &unit);
+                }
+                None => self.certificate = None,
+            }
         }
     }
 
@@ -199,6 +289,62 @@ impl Solution {
     pub(crate) fn set_certificate(&mut self, u: &Wrench) {
         self.certificate = Some([u[0], u[1], u[2], u[3], u[4], u[5]]);
     }
+}
+
+/// The contact that comes closest to pushing along an infeasibility certificate `u`: the largest
+/// reach `r_i(u)` over the contacts (see [`contact_reach`]). `reach ≤ 0` (to rounding) for every
+/// contact is what makes `u` a certificate; the contacts at the largest reach are those whose
+/// cones touch the separating hyperplane `uᵀw = 0`, the ones a change of grasp would start from.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClosestContact {
+    /// Its index in the grasp (input order).
+    pub contact: usize,
+    /// Its reach `r_i(u)` along the certificate (force units: `uᵀw` for a unit normal force).
+    pub reach: f64,
+}
+
+/// Scales a direction to unit Euclidean length (`None` for zero or non-finite directions), the
+/// one normalisation of infeasibility certificates ([`Solution::certificate`],
+/// [`SolverError::NotForceClosure`]).
+pub fn normalize_certificate(u: [f64; 6]) -> Option<[f64; 6]> {
+    // Divide by the largest component first, so that the norm can neither overflow nor underflow.
+    let big = u.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if !(big > 0.0 && big.is_finite()) {
+        return None;
+    }
+    let v = u.map(|x| x / big);
+    let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    Some(v.map(|x| x / norm))
+}
+
+/// Each contact's reach along a direction `u` dual to grasp-unit wrenches: `r_i(u) = max uᵀ(G_i
+/// f)` over the forces `f` of contact `i`'s friction cone with unit normal force, `c₁ +
+/// sqrt(μ²(c₂² + c₃²) + μ_s² c₄²)` with `c = G_iᵀu` (contact frame: normal, two tangents,
+/// spin). It is positive exactly when the contact can push along `u`; the same sign for every
+/// magnitude, since each contact's unit set is a slice of its cone.
+pub fn contact_reach<'a>(set: &'a WrenchSet, u: &[f64; 6]) -> impl Iterator<Item = f64> + 'a {
+    let scaled = set
+        .grasp()
+        .frame()
+        .direction_from_grasp_units(&Wrench::from(*u));
+    set.contacts().iter().map(move |c| {
+        let k = c.dual_of(&scaled);
+        k[0] + (c.mu * c.mu * (k[1] * k[1] + k[2] * k[2]) + c.mu_spin * c.mu_spin * k[3] * k[3])
+            .sqrt()
+    })
+}
+
+/// The contact with the largest [`contact_reach`] along `u` (the first of equals).
+pub fn closest_contact(set: &WrenchSet, u: &[f64; 6]) -> Option<ClosestContact> {
+    contact_reach(set, u)
+        .enumerate()
+        .fold(None, |best: Option<ClosestContact>, (i, r)| match best {
+            Some(b) if b.reach >= r => Some(b),
+            _ => Some(ClosestContact {
+                contact: i,
+                reach: r,
+            }),
+        })
 }
 
 /// One row of a solve's convergence trace: the certified bounds after some iterations.

@@ -128,7 +128,12 @@ fn lp_answers_bracket_the_socp_reference_on_random_grasps() {
         &cases,
         |case, sol, set| {
             let what = format!("{} #{} {}", case.family, case.grasp, case.magnitude);
-            assert_eq!(sol.status, Status::Solved, "{what}");
+            // Feasible forces with both bounds certified: solved only within the accuracy.
+            assert!(
+                matches!(sol.status, Status::Solved | Status::Approximate),
+                "{what}: {}",
+                sol.status
+            );
             let check = verify(set, &case.wrench, &sol.contacts);
             assert!(check.passes(1e-9), "{what}: {check:?}");
             let sigma = sol.sigma.unwrap();
@@ -157,19 +162,28 @@ fn lp_answers_bracket_the_socp_reference_on_random_grasps() {
         &cases,
         |case, sol, set| {
             let what = format!("{} #{} {}", case.family, case.grasp, case.magnitude);
-            assert_eq!(sol.status, Status::Solved, "{what}");
-            let sigma = sol.sigma.unwrap();
+            // A relaxation: σ is its certified lower bound unless its forces are feasible.
             assert!(
-                sigma <= case.sigma_star * (1.0 + 1e-7),
-                "{what}: {sigma} > σ* {}",
-                case.sigma_star
+                matches!(
+                    sol.status,
+                    Status::Solved | Status::Approximate | Status::Relaxed
+                ),
+                "{what}: {}",
+                sol.status
             );
-            // The oracle-certified bound from the LP's dual is a true bound, and at least the LP's
-            // own value (h_W ≤ h_outer), up to the LP's tolerance.
+            let sigma = sol.sigma.unwrap();
+            // The oracle-certified bound from the LP's dual is a true bound.
             let lo = sol.lower_bound.expect("dual bound");
             assert!(lo <= case.sigma_star * (1.0 + 1e-7), "{what}: {lo} > σ*");
-            assert!(lo >= sigma * (1.0 - 1e-6), "{what}: {lo} ≪ σ_outer {sigma}");
-            assert_eq!(sol.upper_bound, None);
+            if sol.status == Status::Relaxed {
+                // σ is that bound, never beside a larger one.
+                assert_eq!(sigma, lo, "{what}");
+                assert_eq!(sol.upper_bound, None);
+            } else {
+                // Forces inside the cones: σ(f) is an upper bound.
+                assert!(sigma >= case.sigma_star * (1.0 - 1e-6), "{what}: {sigma} < σ*");
+                assert_eq!(sol.upper_bound, Some(sigma));
+            }
             let check = verify(set, &case.wrench, &sol.contacts);
             assert!(check.residual <= 1e-7, "{what}: {check:?}");
             residuals.push(check.residual);
@@ -195,13 +209,13 @@ fn lp_answers_bracket_the_socp_reference_on_random_grasps() {
 fn errors(grasps: &[Grasp], cases: &[Case], k: usize) -> (Vec<f64>, Vec<f64>) {
     let (mut inner, mut outer) = (vec![], vec![]);
     run(&LpInner::new(settings(k)), grasps, cases, |case, sol, _| {
-        inner.push(match (sol.status.is_solved(), sol.sigma) {
+        inner.push(match (sol.status.has_answer(), sol.sigma) {
             (true, Some(s)) => s / case.sigma_star - 1.0,
             _ => f64::INFINITY,
         });
     });
     run(&LpOuter::new(settings(k)), grasps, cases, |case, sol, _| {
-        outer.push(match (sol.status.is_solved(), sol.sigma) {
+        outer.push(match (sol.status.has_answer(), sol.sigma) {
             (true, Some(s)) => 1.0 - s / case.sigma_star,
             _ => f64::INFINITY,
         });
@@ -296,8 +310,8 @@ fn closed_forms_are_bracketed() {
                     .unwrap();
                 let a = inner.solve(&wrench).unwrap();
                 let b = outer.solve(&wrench).unwrap();
-                assert_eq!(a.status, Status::Solved, "{what}");
-                assert_eq!(b.status, Status::Solved, "{what}");
+                assert!(a.status.has_answer(), "{what}: {}", a.status);
+                assert!(b.status.has_answer(), "{what}: {}", b.status);
                 let (hi, lo) = (a.sigma.unwrap(), b.sigma.unwrap());
                 assert!(lo <= expected * (1.0 + 1e-7), "{what}: σ_outer {lo}");
                 assert!(hi >= expected * (1.0 - 1e-7), "{what}: σ_inner {hi}");
@@ -348,7 +362,7 @@ fn inner_polytope_misses_are_not_called_infeasible() {
         &grasps,
         &cases,
         |case, sol, set| {
-            if sol.status.is_solved() {
+            if sol.status.has_answer() {
                 assert!(verify(set, &case.wrench, &sol.contacts).passes(1e-9));
                 assert!(sol.sigma.unwrap() >= case.sigma_star * (1.0 - 1e-7));
             } else {
@@ -418,7 +432,7 @@ fn both_lps_are_registered_with_their_settings() {
         let sol = prepared
             .solve(&Wrench::new(0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
             .unwrap();
-        assert!(sol.status.is_solved());
+        assert!(sol.status.has_answer());
         let err = SolverChoice::new(
             kind,
             &CommonSettings {

@@ -39,6 +39,10 @@ fn socp_answers_keep_their_status_promise_on_random_grasps() {
                     let sol = socp.solve(d).unwrap();
                     let tol = match sol.status {
                         Status::Solved => accuracy,
+                        Status::Approximate => {
+                            reduced += 1;
+                            accuracy
+                        }
                         Status::ReducedAccuracy => {
                             reduced += 1;
                             1e-6
@@ -53,7 +57,9 @@ fn socp_answers_keep_their_status_promise_on_random_grasps() {
                     let sigma_gap = (check.sigma - sigma).abs() / sigma;
                     assert!(sigma_gap <= 1e-12, "{what}: σ {sigma} vs {}", check.sigma);
                     let lo = sol.lower_bound.expect("dual bound");
-                    assert_eq!(sol.upper_bound, None, "{what}: interior-point forces");
+                    if sol.status != Status::Approximate {
+                        assert_eq!(sol.upper_bound, None, "{what}: interior-point forces");
+                    }
                     if sol.status == Status::Solved {
                         assert!(
                             (sigma - lo).abs() <= accuracy * sigma.max(lo),

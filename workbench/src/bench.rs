@@ -62,12 +62,12 @@ pub struct SolverSummary {
     /// Median preparation time per grasp (ms).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub prepare_median_ms: f64,
-    /// Queries solved (at full or reduced accuracy).
+    /// Queries `solved` (σ within the accuracy of σ*).
     #[serde(default)]
     pub solved: usize,
     /// Queries.
     pub cases: usize,
-    /// Median relative error against σ* over solved queries.
+    /// Median relative error against σ* over queries with an answer (solved, approximate, relaxed, reduced accuracy).
     #[serde(default = "nan", deserialize_with = "nan_if_null")]
     pub median_rel_error: f64,
     /// Worst relative error.
@@ -280,8 +280,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     .entry(sol.status.name().to_string())
                     .or_default() += 1;
                 let mut check = None;
-                if sol.status.is_solved() {
-                    out.solved += 1;
+                if sol.status.has_answer() {
+                    out.solved += usize::from(sol.status.is_solved());
                     let v = verify(prepared[k].wrench_set(), d, &sol.contacts);
                     out.residuals.push(v.residual);
                     out.cone_violations.push(v.cone_violation);

@@ -5,8 +5,11 @@
 //! `report.csv`.
 //!
 //! Failures are charged, never dropped: the success rate counts every row, and a row succeeds
-//! when its status is `solved` or `reduced-accuracy` (the latter also counted on its own). Error
-//! and gap statistics are over the successful rows (a failure has no answer to measure); time
+//! only when its status is `solved` (σ within the accuracy of σ*; see `Status`). Every other
+//! status is listed with its count (`approximate`, the linearized LPs' usual answer, and
+//! `relaxed` among them; `reduced-accuracy` also counted on its own). Error and gap statistics are
+//! over the rows with an answer (`Status::has_answer`: solved, approximate, relaxed, reduced
+//! accuracy), so a linearization's error is measured even where it is not a success; time
 //! statistics are over every row that ran, failures included, since a failed solve costs its
 //! time too. Queries whose reference failed have no error and are counted in the header. Compare
 //! times only as ratios within one report.
@@ -38,11 +41,11 @@ pub struct Line {
     pub mode: String,
     /// Rows.
     pub queries: usize,
-    /// Rows with status `solved` or `reduced-accuracy`, over all rows.
+    /// Rows with status `solved`, over all rows.
     pub success_rate: f64,
     /// Rows with status `reduced-accuracy`.
     pub reduced_accuracy: usize,
-    /// Other statuses with their counts (`iteration-limit:3 stalled:1`).
+    /// Other statuses with their counts (`approximate:40 iteration-limit:3`).
     pub failures: String,
     /// Relative error against σ*: median, p90, worst.
     pub median_rel_error: f64,
@@ -101,12 +104,13 @@ fn line(
 ) -> Line {
     let n = rows.len();
     let ok: Vec<&&Row> = rows.iter().filter(|r| r.status.is_success()).collect();
+    let answered: Vec<&&Row> = rows.iter().filter(|r| r.status.has_answer()).collect();
     let mut failures: BTreeMap<&str, usize> = BTreeMap::new();
     for r in rows.iter().filter(|r| !r.status.is_success()) {
         *failures.entry(r.status.name()).or_default() += 1;
     }
-    let mut errors: Vec<f64> = ok.iter().filter_map(|r| r.rel_error).collect();
-    let mut gaps: Vec<f64> = ok.iter().filter_map(|r| r.gap).collect();
+    let mut errors: Vec<f64> = answered.iter().filter_map(|r| r.rel_error).collect();
+    let mut gaps: Vec<f64> = answered.iter().filter_map(|r| r.gap).collect();
     let mut times: Vec<f64> = rows
         .iter()
         .filter(|r| r.status != RowStatus::PrepareFailed)
@@ -293,7 +297,7 @@ pub fn build(dir: &Path, baseline: Option<&str>) -> Result<(Vec<Line>, String), 
     }
     let _ = writeln!(
         md,
-        "Success: status `solved` or `reduced-accuracy` over all rows (failures listed by status). Errors and gaps: over successful rows. Times: every row that ran, µs per query on one thread. Preparation: median time and retained heap, largest peak heap.\n"
+        "Success: status `solved` (σ within the accuracy of σ*) over all rows; every other status listed with its count. Errors and gaps: over rows with an answer (solved, approximate, relaxed, reduced-accuracy). Times: every row that ran, µs per query on one thread. Preparation: median time and retained heap, largest peak heap.\n"
     );
     let header = "| run | mode | queries | success | failures | err med | err p90 | err max | gap med | gap p90 | gap max | µs med | µs p90 | µs p99 | ratio | prep ms | mem KiB | peak KiB | iter med |\n|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     let mut current = (String::new(), String::new());

@@ -1,7 +1,9 @@
 //! `graspbench solve`: minimum-σ forces for one grasp file and one wrench.
 
 use grasp_solvers::registry::SavedPreparationError;
-use grasp_solvers::{Grasp, PreparedGrasp, Solution, SolverChoice, Verification, verify};
+use grasp_solvers::{
+    Grasp, PreparedGrasp, Solution, SolverChoice, Status, Verification, verify,
+};
 use serde::Serialize;
 
 use crate::cli::{Format, SolveArgs};
@@ -78,10 +80,35 @@ fn text(grasp: &Grasp, r: &Report) -> String {
         s.oracle_calls,
         s.time_us
     );
+    if let Some(a) = s.accuracy {
+        out += &match s.status {
+            Status::Solved => format!("σ is within {} of σ* (certified)\n", sci(a)),
+            Status::Approximate => format!(
+                "approximate: σ* is certified in the bounds, {} apart (more than the accuracy {})\n",
+                num(s.relative_gap()),
+                sci(a)
+            ),
+            Status::Relaxed => "relaxed: σ is a certified lower bound on σ*; the relaxation's forces \
+                 below lie outside the friction cones\n"
+                .to_string(),
+            _ => String::new(),
+        };
+    }
     if let Some(u) = s.certificate {
         out += &format!(
-            "certificate u = [{}]: no feasible wrench w has uᵀw > 0, but uᵀd > 0\n",
-            u.map(|x| format!("{x:.4}")).join(", ")
+            "certificate u = [{}] (unit length, dual to grasp-unit wrenches): no contact force \
+             has a positive component along u, but the wrench has (uᵀd = {})\n",
+            u.map(|x| format!("{x:.4}")).join(", "),
+            num(Some(
+                u.iter().zip(&r.wrench).map(|(a, b)| a * b).sum::<f64>()
+            ))
+        );
+    }
+    if let Some(c) = s.closest_contact {
+        out += &format!(
+            "closest contact {}: reach along u {} (largest uᵀw over its forces of unit normal force)\n",
+            c.contact,
+            sci(c.reach)
         );
     }
     if !s.contacts.is_empty() {

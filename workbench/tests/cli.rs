@@ -321,3 +321,112 @@ fn bench_reports_every_field() {
         &["--mu", "LO ≤ HI"],
     );
 }
+
+// Issue 19 §1–2: what a status promises, and certificates a person can read.
+
+/// Three contacts from a generated sphere grasp with large spin friction (μ_s ≈ 3/4 of the radius).
+const LARGE_SPIN: &str = r#"{"name": "large spin", "contacts": [
+  {"position": [0.8863, 0.3111, 0.3430], "normal": [-0.8863, -0.3111, -0.3430], "mu": 0.6, "mu_spin": 0.7},
+  {"position": [-0.2051, -0.8676, -0.4531], "normal": [0.2051, 0.8676, 0.4531], "mu": 0.65, "mu_spin": 0.6},
+  {"position": [-0.5, 0.6, -0.6245], "normal": [0.5, -0.6, 0.6245], "mu": 0.5, "mu_spin": 0.75}
+]}"#;
+
+fn solve_json(grasp: &str, wrench: &str, solver: &str, magnitude: &str) -> serde_json::Value {
+    json(&graspbench(&[
+        "solve",
+        "--grasp",
+        grasp,
+        "--wrench",
+        wrench,
+        "--solver",
+        solver,
+        "--magnitude",
+        magnitude,
+        "--format",
+        "json",
+    ]))
+}
+
+#[test]
+fn solved_is_within_the_stated_accuracy_of_the_reference() {
+    let grasp = file("status-spin", LARGE_SPIN);
+    let grasp = grasp.to_str().unwrap();
+    let mut approximate = 0;
+    for wrench in ["0,0,1,0,0,0", "0.3,-0.5,0.2,0.1,0.4,-0.2", "1,0,0,0,0.5,0"] {
+        for magnitude in ["normal-sum", "normal-max", "weighted-sum"] {
+            let reference = solve_json(grasp, wrench, "socp", magnitude);
+            assert_eq!(reference["status"], "solved");
+            let star = reference["sigma"].as_f64().unwrap();
+            for solver in ["lp-inner", "lp-outer", "ray-shooting"] {
+                let v = solve_json(grasp, wrench, solver, magnitude);
+                let what = format!("{solver} {magnitude} {wrench}: {v}");
+                let sigma = v["sigma"].as_f64().unwrap();
+                let accuracy = v["accuracy"].as_f64().expect("the accuracy is reported");
+                if let Some(lo) = v["lower_bound"].as_f64() {
+                    assert!(sigma >= lo * (1.0 - 1e-12), "{what}: σ below its lower bound");
+                }
+                match v["status"].as_str().unwrap() {
+                    "solved" => assert!(
+                        (sigma - star).abs() <= (accuracy + 1e-7) * star,
+                        "{what}"
+                    ),
+                    "approximate" => {
+                        approximate += 1;
+                        let up = v["upper_bound"].as_f64().unwrap();
+                        assert!(v["lower_bound"].as_f64().unwrap() <= star * (1.0 + 1e-7));
+                        assert!(up >= star * (1.0 - 1e-7), "{what}");
+                    }
+                    "relaxed" => {
+                        assert!(v["upper_bound"].is_null(), "{what}");
+                        assert!(sigma <= star * (1.0 + 1e-7), "{what}");
+                        assert!(
+                            v["verification"]["cone_violation"].as_f64().unwrap() > accuracy,
+                            "{what}"
+                        );
+                    }
+                    other => panic!("{what}: {other}"),
+                }
+            }
+        }
+    }
+    assert!(approximate > 0);
+    // The text names what the status means.
+    let out = graspbench(&[
+        "solve", "--grasp", grasp, "--wrench", "0,0,1,0,0,0", "--solver", "lp-inner",
+    ]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("status approximate") && text.contains("certified in the bounds"), "{text}");
+}
+
+#[test]
+fn infeasible_certificates_are_unit_and_name_the_closest_contact() {
+    let pinch = file(
+        "status-pinch",
+        r#"{"contacts": [
+          {"position": [-1, 0, 0], "normal": [1, 0, 0], "mu": 0.5},
+          {"position": [1, 0, 0], "normal": [-1, 0, 0], "mu": 0.5}
+        ]}"#,
+    );
+    let pinch = pinch.to_str().unwrap();
+    for solver in ["socp", "ray-shooting", "lp-inner", "lp-outer"] {
+        let v = solve_json(pinch, "0.2,0.1,0,1,0.3,0", solver, "normal-sum");
+        assert_eq!(v["status"], "infeasible", "{solver}: {v}");
+        let u: Vec<f64> = v["certificate"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        // Unique here: the pinch cannot twist about its own axis.
+        let expected = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
+        for (a, b) in u.iter().zip(expected) {
+            assert!((a - b).abs() <= 1e-6, "{solver}: {u:?}");
+        }
+        let closest = &v["closest_contact"];
+        assert!(closest["contact"].as_u64().unwrap() < 2, "{solver}: {v}");
+        assert!(closest["reach"].as_f64().unwrap().abs() <= 1e-6, "{solver}: {v}");
+    }
+    let out = graspbench(&["solve", "--grasp", pinch, "--wrench", "0,0,0,1,0,0"]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("unit length") && text.contains("closest contact"), "{text}");
+}

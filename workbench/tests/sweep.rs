@@ -208,7 +208,7 @@ fn results_do_not_depend_on_threads_interruptions_or_shards() {
         .collect();
     let solved = starved
         .iter()
-        .filter(|s| *s == "solved" || *s == "reduced-accuracy")
+        .filter(|s| *s == "solved")
         .count();
     let mut report_csv = csv::Reader::from_path(one.join("report.csv")).unwrap();
     let rh = report_csv.headers().unwrap().clone();

@@ -294,7 +294,7 @@ impl HierarchyPrepared {
             normalized: &normalized,
         };
         self.answer_normalized(&normalized.wrench, guess, &mut restored, out)?;
-        normalized.restore(out);
+        normalized.restore(self.hierarchy.wrench_set(), self.settings.tolerance, out);
         Ok(())
     }
 

@@ -151,7 +151,9 @@ impl LpInnerPrepared {
         forces
     }
 
-    /// The LP's objective at `alpha`: `Σ α_ij` (sum magnitudes) or `max_i Σ_j α_ij` (max).
+    /// The LP's objective at `alpha` (a test's check of the LP's own optimality; the status is
+    /// judged against σ* instead): `Σ α_ij` (sum magnitudes) or `max_i Σ_j α_ij` (max).
+    #[cfg(test)]
     fn lp_value(&self, alpha: &[f64]) -> f64 {
         if self.set.magnitude().is_sum() {
             return alpha.iter().sum();
@@ -162,6 +164,7 @@ impl LpInnerPrepared {
 
     /// The support function of the inner polytope `W_inner` at `u`, exactly, from its columns:
     /// `max(0, max_ij (G_i g_ij)ᵀu)` (sum) or `Σ_i max(0, max_j (G_i g_ij)ᵀu)` (max).
+    #[cfg(test)]
     fn inner_support(&self, u: &Wrench) -> f64 {
         let each = self.per_contact(self.column_wrenches.iter().map(|w| w.dot(u)), f64::max);
         if self.set.magnitude().is_sum() {
@@ -173,6 +176,7 @@ impl LpInnerPrepared {
 
     /// Folds per-column values contact by contact (the columns are grouped by contact, in
     /// order), starting each contact at 0: one value per contact, without allocating.
+    #[cfg(test)]
     fn per_contact<'a>(
         &'a self,
         values: impl Iterator<Item = f64> + 'a,
@@ -191,6 +195,10 @@ impl LpInnerPrepared {
 }
 
 impl UnitSolve for LpInnerPrepared {
+    fn accuracy(&self) -> f64 {
+        self.accuracy
+    }
+
     /// One clarabel solve for the unit wrench `unit = d/‖d‖` (scaled), its answer scaled back by
     /// `scale = ‖d‖` and judged by its certificates (see the module docs).
     fn solve_unit(
@@ -230,25 +238,25 @@ impl UnitSolve for LpInnerPrepared {
         let complete = self.cancel_residual(unit, &mut alpha);
         let forces = self.forces_from_alpha(&alpha);
         let residual = (self.set.resultant(&forces) - unit).norm();
-        // The LP's own optimality certificate: u through the inner polytope's exact support
-        // function bounds the LP's optimum from below, and α's objective bounds it from above.
-        let value = self.lp_value(&alpha);
-        let h_inner = self.inner_support(&u);
-        let lp_gap = if h_inner > 0.0 && u.dot(unit) > 0.0 {
-            let lower = u.dot(unit) / h_inner;
-            (value - lower).abs() / value.max(lower)
-        } else {
-            f64::INFINITY
-        };
+        // What the answer certifies about σ* itself: the forces are exact non-negative
+        // combinations of points of the cones, so σ(f) bounds σ* from above when they balance d;
+        // the dual u through the exact oracle bounds it from below. `solved` only when the two
+        // agree within the accuracy (rare for a linearization), `approximate` when they are
+        // certified but further apart — whatever the LP's own optimality says.
+        let sigma_unit = self.set.sigma(&forces).max(0.0);
         let balanced = complete || residual <= self.accuracy;
-        out.status = if balanced && lp_gap <= self.accuracy {
-            Status::Solved
-        } else {
-            match claim {
-                ClarabelClaim::IterationLimit => Status::IterationLimit,
-                _ if residual <= USABLE => Status::ReducedAccuracy,
-                _ => Status::NumericalFailure,
+        let gap = match bound.lower_bound() {
+            Some(lo) if balanced && sigma_unit.max(lo) > 0.0 => {
+                (sigma_unit - lo).abs() / sigma_unit.max(lo)
             }
+            _ => f64::INFINITY,
+        };
+        out.status = match claim {
+            _ if gap <= self.accuracy => Status::Solved,
+            ClarabelClaim::IterationLimit => Status::IterationLimit,
+            _ if complete && bound.lower_bound().is_some() => Status::Approximate,
+            _ if residual <= USABLE => Status::ReducedAccuracy,
+            _ => Status::NumericalFailure,
         };
         let sigma = self.set.sigma(&forces).max(0.0) * scale;
         out.sigma = Some(sigma);

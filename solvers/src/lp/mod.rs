@@ -67,15 +67,12 @@
 //!   support function ([`crate::oracle`]) bounds σ* from below, so one oracle call turns either
 //!   dual into a certified `lower_bound`. For the outer LP it is at least `σ_outer` (since
 //!   `h_W ≤ h_{W_outer}`, up to the LP's tolerance), for the inner LP at most `σ_inner`.
-//! * `solved`, inner: the forces balance `d` (cancellation complete, or residual within the
-//!   accuracy) and the LP is solved to the accuracy, checked by its own certificate — the dual `u`
-//!   through the inner polytope's exact support function `h_{W_inner}(u) = max_ij (G_i g_ij)ᵀu`
-//!   (sum; `Σ_i max_j` for max) bounds the LP optimum from below by `uᵀd̂ / h_{W_inner}(u)`, the
-//!   objective of `α` bounds it from above, and the two agree within the accuracy.
-//! * `solved`, outer: the forces balance `d̂` within the accuracy and the relaxation's defining
-//!   inequality is certified, `σ_outer ≤ (1 + a) uᵀd̂/h_W(u) ≤ (1 + a) σ*`. (That `σ_outer` is the
-//!   relaxation's optimum is clarabel's word: the outer polytope's support function has no closed
-//!   form to check it with.)
+//! * Statuses, both (docs/method.md §2.6): judged against σ* itself, not the LP's own optimum.
+//!   Feasible forces (the inner LP's always, the outer LP's when they happen to lie in the true
+//!   cones) with `σ(f)` and the certified lower bound within the accuracy are `solved`; further
+//!   apart, `approximate` (the inner LP's usual answer: the linearization error is far above
+//!   `100 τ`). Outer forces outside the cones are `relaxed`: `sigma` is then the certified lower
+//!   bound, at least the LP's own value, with no upper bound.
 //! * Otherwise `reduced-accuracy` when the forces balance `d̂` within 1e-6, `iteration-limit` at
 //!   the limit, `numerical-failure` else.
 //! * Infeasibility. A wrench is reported [`Status::Infeasible`](crate::Status::Infeasible) only
@@ -89,9 +86,8 @@
 //!   miss is [`Status::NumericalFailure`](crate::Status::NumericalFailure) with the better of the
 //!   two certified lower bounds, never `infeasible`.
 //!
-//! `sigma` is `σ(f)` of the returned forces for the inner LP, and the LP's optimal value for the
-//! outer one (for the weighted magnitudes the LP's magnitudes `max_v vᵀx_i` are below the true
-//! `‖x_i‖`, so `verify` may recompute a larger σ from the outer forces); never negative.
+//! `sigma` is `σ(f)` of the returned forces for the inner LP; for the outer one, the certified
+//! lower bound when `relaxed`, else `σ(f)` with the true magnitudes; never negative.
 //!
 //! Accuracy against σ* and time against the SOCP by `k` are measured in
 //! `results/2026-12-13-baselines/` (`lp-*.txt`) and, with the design measurements that chose the

@@ -3,7 +3,9 @@
 
 use super::generators::{flatness, unit_directions, weighted_cap};
 use super::{LpSettings, USABLE};
-use crate::clarabel_backend::{Clarabel, ClarabelClaim, Layout, Problem, UnitSolve, solve_scaled};
+use crate::clarabel_backend::{
+    Accuracy, Clarabel, ClarabelClaim, Layout, Problem, UnitSolve, solve_scaled,
+};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::WrenchSet;
 use crate::solution::{Solution, SolverError, Status};
@@ -76,22 +78,36 @@ impl UnitSolve for LpOuterPrepared {
         };
         let mut forces = self.layout.forces(self.solver.x());
         let residual = (self.set.resultant(&forces) - unit).norm();
-        let value = self.solver.objective().max(0.0);
-        // What the relaxation certifies: σ_outer ≤ σ*, through σ_outer ≤ uᵀd/h_W(u) ≤ σ*.
-        let relaxation_holds = lower.is_some_and(|lo| value <= lo * (1.0 + self.accuracy));
-        out.status = if residual <= self.accuracy && relaxation_holds {
-            Status::Solved
-        } else {
-            match claim {
-                ClarabelClaim::IterationLimit => Status::IterationLimit,
-                _ if residual <= USABLE => Status::ReducedAccuracy,
-                _ => Status::NumericalFailure,
-            }
+        // The relaxation's forces may leave the true cones; where they do not (frictionless
+        // contacts, or an optimum on the true cones), σ(f) recomputed with the true magnitudes is
+        // an upper bound and the answer is judged like any feasible one.
+        let sigma = self.set.sigma(&forces).max(0.0);
+        let check = Accuracy::measure(&self.set, unit, &forces, sigma, lower);
+        out.status = match (claim, lower) {
+            _ if check.within(self.accuracy) => Status::Solved,
+            (ClarabelClaim::IterationLimit, _) => Status::IterationLimit,
+            (_, Some(_)) if check.feasible_to(self.accuracy) => Status::Approximate,
+            // What a relaxation is: a certified lower bound (the LP's dual through the exact
+            // oracle, at least the LP's own value σ_outer since h_W ≤ h_{W_outer}) and forces
+            // outside the cones.
+            (_, Some(_)) if residual <= USABLE => Status::Relaxed,
+            _ => Status::NumericalFailure,
         };
-        out.sigma = Some(value * scale);
         forces.iter_mut().flatten().for_each(|x| *x *= scale);
         out.contacts = self.set.to_contact_forces(&forces);
+        match out.status {
+            Status::Relaxed => out.sigma = out.lower_bound,
+            Status::Solved | Status::Approximate => {
+                out.sigma = Some(sigma * scale);
+                out.upper_bound = out.sigma;
+            }
+            _ => out.sigma = Some(sigma * scale),
+        }
         Ok(())
+    }
+
+    fn accuracy(&self) -> f64 {
+        self.accuracy
     }
 }
 

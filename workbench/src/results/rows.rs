@@ -103,9 +103,15 @@ impl RowStatus {
         }
     }
 
-    /// A success as the report counts it: solved at full or reduced accuracy.
+    /// A success as the report counts it: `solved`, σ within the accuracy of σ*.
     pub fn is_success(self) -> bool {
         matches!(self, RowStatus::Solver(s) if s.is_solved())
+    }
+
+    /// An answer with a σ to measure against σ* (solved, approximate, relaxed or reduced
+    /// accuracy; see [`Status::has_answer`]).
+    pub fn has_answer(self) -> bool {
+        matches!(self, RowStatus::Solver(s) if s.has_answer())
     }
 }
 
@@ -576,15 +582,7 @@ mod tests {
 
     #[test]
     fn statuses_read_back_as_written() {
-        let all = [
-            Status::Solved,
-            Status::ReducedAccuracy,
-            Status::Infeasible,
-            Status::IterationLimit,
-            Status::Stalled,
-            Status::NumericalFailure,
-        ]
-        .map(RowStatus::Solver);
+        let all = Status::ALL.map(RowStatus::Solver);
         for s in all
             .into_iter()
             .chain([RowStatus::Error, RowStatus::PrepareFailed])

@@ -69,7 +69,7 @@ impl Reference {
         let socp = self.socp.solve(d).map_err(|e| e.to_string())?;
         let certified = self.bounds.solve(d).map_err(|e| e.to_string())?;
         let sigma = match (socp.status, socp.sigma) {
-            (Status::Solved | Status::ReducedAccuracy, Some(x)) => Some(x),
+            (Status::Solved | Status::Approximate | Status::ReducedAccuracy, Some(x)) => Some(x),
             _ => None,
         };
         let Some(x) = sigma else {

@@ -42,12 +42,12 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
                 continue;
             }
             let errs = values(
-                rows.iter().copied().filter(|row| row.status.is_success()),
+                rows.iter().copied().filter(|row| row.status.has_answer()),
                 |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
             );
             e_pts.extend(point(k, errs));
             t_pts.extend(point(k, rows.iter().map(|row| row.time_us)));
-            let ok = rows.iter().filter(|row| row.status.is_success()).count();
+            let ok = rows.iter().filter(|row| row.status.has_answer()).count();
             s_pts.push(Point {
                 n: rows.len(),
                 ..Point::at(k, 100.0 * ok as f64 / rows.len() as f64)
@@ -74,7 +74,7 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
         }
         let errs = values(
             r.cold_rows(&run.label, None)
-                .filter(|row| row.status.is_success()),
+                .filter(|row| row.status.has_answer()),
             |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
         );
         if let Some(p) = point(0.0, errs) {

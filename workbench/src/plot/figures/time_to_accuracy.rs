@@ -78,7 +78,7 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
             for run in runs {
                 let rows: Vec<_> = r
                     .cold_rows(&run.label, Some(*m))
-                    .filter(|row| row.status.is_success() && row.rel_error.is_some())
+                    .filter(|row| row.status.has_answer() && row.rel_error.is_some())
                     .collect();
                 let times: Vec<f64> = rows.iter().map(|row| row.time_us).collect();
                 let errs: Vec<f64> = rows
