@@ -604,6 +604,8 @@ pub struct PySolution {
     facets_visited: usize,
     time_us: f64,
     certificate: Option<[f64; 6]>,
+    closest_contact: Option<(usize, f64)>,
+    accuracy: Option<f64>,
     located_gap: Option<f64>,
     wrench: [f64; 6],
     contacts: Vec<ContactForce>,
@@ -623,6 +625,8 @@ impl PySolution {
             facets_visited: out.facets_visited,
             time_us: out.time_us,
             certificate: out.certificate,
+            closest_contact: out.closest_contact.map(|c| (c.contact, c.reach)),
+            accuracy: out.accuracy,
             located_gap: out.located_gap,
             wrench: [w[0], w[1], w[2], w[3], w[4], w[5]],
             contacts: out.contacts.clone(),
@@ -736,11 +740,26 @@ impl PySolution {
         )
     }
 
-    /// For an infeasible wrench: ``(6,)`` direction ``u`` with ``h_W(u) ≈ 0 < uᵀd``; else ``None``.
+    /// For an infeasible wrench: ``(6,)`` unit direction ``u`` (dual to grasp-unit wrenches) with
+    /// ``h_W(u) ≈ 0 < uᵀd``; else ``None``.
     #[getter]
     fn certificate(&self, py: Python<'_>) -> Option<Py<PyArray1<f64>>> {
         self.certificate
             .map(|u| PyArray1::from_slice(py, &u).unbind())
+    }
+
+    /// For an infeasible wrench: ``(contact index, reach)`` of the contact closest to pushing along
+    /// the certificate (its largest ``uᵀw`` at unit normal force, ≤ 0 up to rounding); else ``None``.
+    #[getter]
+    fn closest_contact(&self) -> Option<(usize, f64)> {
+        self.closest_contact
+    }
+
+    /// The relative accuracy ``solved`` was judged against (requested tolerance, or the method's
+    /// stated accuracy).
+    #[getter]
+    fn accuracy(&self) -> Option<f64> {
+        self.accuracy
     }
 
     /// The wrench answered.

@@ -90,6 +90,8 @@ def test_hard_pinch_cannot_twist_and_certifies_it(method):
     # thing the pinch cannot do), and every method gives it with unit length.
     assert abs(np.linalg.norm(u) - 1.0) <= 1e-12, u
     np.testing.assert_allclose(u, [0, 0, 0, 1, 0, 0], atol=1e-6)
+    contact, reach = sol.closest_contact
+    assert contact in (0, 1) and abs(reach) <= 1e-6, sol.closest_contact
     # A force along z still has its closed form.
     sol = solver.solve([0, 0, 1, 0, 0, 0])
     assert sol.status in ("solved", "approximate", "relaxed"), sol

@@ -80,7 +80,8 @@ pub use ray_shooting::{Basis, RayShooting, RayShootingSettings};
 pub use registry::{CommonSettings, SolverChoice, SolverKind};
 pub use socp::{Socp, SocpSettings};
 pub use solution::{
-    ClosestContact, Solution, SolverError, Status, closest_contact, contact_reach, normalize_certificate,
+    ClosestContact, Solution, SolverError, Status, closest_contact, contact_reach,
+    normalize_certificate,
 };
 pub use solver::{ForceDistributor, PreparedGrasp};
 pub use verify::{Verification, verify};

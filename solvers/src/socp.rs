@@ -214,9 +214,7 @@ impl UnitSolve for SocpPrepared {
                 ClarabelClaim::IterationLimit => Status::IterationLimit,
                 // Forces feasible to the accuracy with a certified lower bound further away:
                 // both bounds certified, the gap too large.
-                _ if accuracy.feasible_to(self.accuracy) && lower.is_some() => {
-                    Status::Approximate
-                }
+                _ if accuracy.feasible_to(self.accuracy) && lower.is_some() => Status::Approximate,
                 // A claimed optimum (or a stalled iterate) whose certificate falls short of the
                 // stated accuracy is still an answer if its forces are usable; its σ and lower
                 // bound say how far apart they are.

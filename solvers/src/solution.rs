@@ -336,15 +336,16 @@ pub fn contact_reach<'a>(set: &'a WrenchSet, u: &[f64; 6]) -> impl Iterator<Item
 
 /// The contact with the largest [`contact_reach`] along `u` (the first of equals).
 pub fn closest_contact(set: &WrenchSet, u: &[f64; 6]) -> Option<ClosestContact> {
-    contact_reach(set, u)
-        .enumerate()
-        .fold(None, |best: Option<ClosestContact>, (i, r)| match best {
+    contact_reach(set, u).enumerate().fold(
+        None,
+        |best: Option<ClosestContact>, (i, r)| match best {
             Some(b) if b.reach >= r => Some(b),
             _ => Some(ClosestContact {
                 contact: i,
                 reach: r,
             }),
-        })
+        },
+    )
 }
 
 /// One row of a solve's convergence trace: the certified bounds after some iterations.

@@ -181,7 +181,10 @@ fn lp_answers_bracket_the_socp_reference_on_random_grasps() {
                 assert_eq!(sol.upper_bound, None);
             } else {
                 // Forces inside the cones: σ(f) is an upper bound.
-                assert!(sigma >= case.sigma_star * (1.0 - 1e-6), "{what}: {sigma} < σ*");
+                assert!(
+                    sigma >= case.sigma_star * (1.0 - 1e-6),
+                    "{what}: {sigma} < σ*"
+                );
                 assert_eq!(sol.upper_bound, Some(sigma));
             }
             let check = verify(set, &case.wrench, &sol.contacts);

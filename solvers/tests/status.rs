@@ -25,7 +25,13 @@ fn socp_reference(grasp: &Grasp, magnitude: Magnitude, d: &Wrench) -> f64 {
 }
 
 /// What each status promises, against σ* from the reference SOCP.
-fn check_promise(what: &str, sol: &Solution, star: f64, set: &grasp_solvers::WrenchSet, d: &Wrench) {
+fn check_promise(
+    what: &str,
+    sol: &Solution,
+    star: f64,
+    set: &grasp_solvers::WrenchSet,
+    d: &Wrench,
+) {
     let acc = sol.accuracy.expect("every answer states its accuracy");
     let sigma = sol.sigma;
     // Never a σ below its own certified lower bound.
@@ -43,16 +49,28 @@ fn check_promise(what: &str, sol: &Solution, star: f64, set: &grasp_solvers::Wre
                 (s - star).abs() <= (acc + 1e-9) * star,
                 "{what}: solved with σ {s}, σ* {star}, accuracy {acc}"
             );
-            assert!(verify(set, d, &sol.contacts).passes(acc.max(1e-9)), "{what}");
+            assert!(
+                verify(set, d, &sol.contacts).passes(acc.max(1e-9)),
+                "{what}"
+            );
         }
         Status::Approximate => {
             let (lo, up) = (sol.lower_bound.unwrap(), sol.upper_bound.unwrap());
             assert!(up >= star * (1.0 - 1e-7), "{what}: upper {up} < σ* {star}");
-            assert!(up / lo - 1.0 > acc, "{what}: approximate within its accuracy");
-            assert!(verify(set, d, &sol.contacts).passes(acc.max(1e-9)), "{what}");
+            assert!(
+                up / lo - 1.0 > acc,
+                "{what}: approximate within its accuracy"
+            );
+            assert!(
+                verify(set, d, &sol.contacts).passes(acc.max(1e-9)),
+                "{what}"
+            );
         }
         Status::Relaxed => {
-            assert_eq!(sigma, sol.lower_bound, "{what}: a relaxation's σ is its lower bound");
+            assert_eq!(
+                sigma, sol.lower_bound,
+                "{what}: a relaxation's σ is its lower bound"
+            );
             assert_eq!(sol.upper_bound, None, "{what}");
             let v = verify(set, d, &sol.contacts);
             assert!(v.residual <= 1e-6, "{what}: {v:?}");
@@ -83,7 +101,9 @@ fn lp_inner_on_large_spin_grasps_is_approximate_not_solved() {
     let mut approximate = 0;
     for sampled in common::grasps(&large_spin_family(), 19, 4) {
         for magnitude in Magnitude::ALL {
-            let mut inner = LpInner::default().prepare(&sampled.grasp, magnitude).unwrap();
+            let mut inner = LpInner::default()
+                .prepare(&sampled.grasp, magnitude)
+                .unwrap();
             for _ in 0..6 {
                 let d = grasp_solvers::sampling::unit_wrench(&mut rng);
                 let star = socp_reference(&sampled.grasp, magnitude, &d);
@@ -112,7 +132,9 @@ fn lp_outer_on_three_finger_normal_max_is_relaxed_never_below_its_bound() {
     let mut above = 0;
     for sampled in common::grasps(&sampler, 7, 5) {
         let magnitude = Magnitude::NormalMax;
-        let mut outer = LpOuter::default().prepare(&sampled.grasp, magnitude).unwrap();
+        let mut outer = LpOuter::default()
+            .prepare(&sampled.grasp, magnitude)
+            .unwrap();
         for _ in 0..8 {
             let d = grasp_solvers::sampling::unit_wrench(&mut rng);
             let star = socp_reference(&sampled.grasp, magnitude, &d);
@@ -136,9 +158,18 @@ fn solved_means_within_the_accuracy_from_every_solver() {
             for magnitude in Magnitude::ALL {
                 let g = &sampled.grasp;
                 let mut solvers: Vec<(&str, Box<dyn PreparedGrasp>)> = vec![
-                    ("socp", Box::new(Socp::default().prepare(g, magnitude).unwrap())),
-                    ("lp-inner", Box::new(LpInner::default().prepare(g, magnitude).unwrap())),
-                    ("lp-outer", Box::new(LpOuter::default().prepare(g, magnitude).unwrap())),
+                    (
+                        "socp",
+                        Box::new(Socp::default().prepare(g, magnitude).unwrap()),
+                    ),
+                    (
+                        "lp-inner",
+                        Box::new(LpInner::default().prepare(g, magnitude).unwrap()),
+                    ),
+                    (
+                        "lp-outer",
+                        Box::new(LpOuter::default().prepare(g, magnitude).unwrap()),
+                    ),
                     (
                         "ray-shooting",
                         Box::new(RayShooting::default().prepare(g, magnitude).unwrap()),
@@ -164,12 +195,25 @@ fn pressing_from_above() -> Grasp {
     Grasp::new(vec![c(0, 1.0, 0.0), c(1, -0.5, 0.8), c(2, -0.5, -0.8)]).unwrap()
 }
 
-fn infeasible_answers(grasp: &Grasp, magnitude: Magnitude, d: &Wrench) -> Vec<(&'static str, Solution)> {
+fn infeasible_answers(
+    grasp: &Grasp,
+    magnitude: Magnitude,
+    d: &Wrench,
+) -> Vec<(&'static str, Solution)> {
     let mut out = vec![];
     let mut solvers: Vec<(&'static str, Box<dyn PreparedGrasp>)> = vec![
-        ("socp", Box::new(Socp::default().prepare(grasp, magnitude).unwrap())),
-        ("lp-inner", Box::new(LpInner::default().prepare(grasp, magnitude).unwrap())),
-        ("lp-outer", Box::new(LpOuter::default().prepare(grasp, magnitude).unwrap())),
+        (
+            "socp",
+            Box::new(Socp::default().prepare(grasp, magnitude).unwrap()),
+        ),
+        (
+            "lp-inner",
+            Box::new(LpInner::default().prepare(grasp, magnitude).unwrap()),
+        ),
+        (
+            "lp-outer",
+            Box::new(LpOuter::default().prepare(grasp, magnitude).unwrap()),
+        ),
         (
             "ray-shooting",
             Box::new(RayShooting::default().prepare(grasp, magnitude).unwrap()),
@@ -195,7 +239,11 @@ fn brute_reach(c: &Contact, u: &[f64; 6]) -> f64 {
         for j in 0..=40 {
             // A boundary point of the soft-finger cone at f1 = 1: a share s of the budget to spin,
             // ‖(f_t/μ, spin/μ_s)‖ = 1.
-            let s = if c.mu_spin() > 0.0 { j as f64 / 20.0 - 1.0 } else { 0.0 };
+            let s = if c.mu_spin() > 0.0 {
+                j as f64 / 20.0 - 1.0
+            } else {
+                0.0
+            };
             let ft = c.mu() * (1.0 - s * s).sqrt();
             let spin = c.mu_spin() * s;
             let f = n + ft * (a.cos() * t1 + a.sin() * t2);
@@ -215,14 +263,21 @@ fn check_certificate(what: &str, grasp: &Grasp, sol: &Solution, d: &Wrench) -> [
     assert!(pairing > 1e-6, "{what}: uᵀd = {pairing}");
     let closest = sol.closest_contact.expect("closest contact");
     // Every contact's reach by brute force: none pushes along u, and the closest is the largest.
-    let reaches: Vec<f64> = grasp.contacts().iter().map(|c| brute_reach(c, &u)).collect();
+    let reaches: Vec<f64> = grasp
+        .contacts()
+        .iter()
+        .map(|c| brute_reach(c, &u))
+        .collect();
     let best = reaches.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     assert!(best <= 1e-6, "{what}: a contact reaches {best} along u");
     assert!(
         (closest.reach - best).abs() <= 1e-3 * (1.0 + best.abs()),
         "{what}: closest {closest:?}, brute force {reaches:?}"
     );
-    assert!(reaches[closest.contact] >= best - 1e-3 * (1.0 + best.abs()), "{what}");
+    assert!(
+        reaches[closest.contact] >= best - 1e-3 * (1.0 + best.abs()),
+        "{what}"
+    );
     u
 }
 
@@ -237,7 +292,11 @@ fn a_unique_certificate_is_the_same_from_every_solver() {
                 let what = format!("{name} {magnitude} unit {unit}");
                 let u = check_certificate(&what, &grasp, &sol, &d);
                 let expected = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
-                let off = u.iter().zip(&expected).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                let off = u
+                    .iter()
+                    .zip(&expected)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
                 assert!(off <= 1e-6, "{what}: u = {u:?}");
             }
         }
@@ -266,12 +325,18 @@ fn fingers_pressing_from_above_cannot_pull_up() {
 #[test]
 fn certificates_are_normalised_and_reach_is_its_formula() {
     let u = [3.0, 0.0, -4.0, 0.0, 0.0, 0.0];
-    assert_eq!(normalize_certificate(u), Some([0.6, 0.0, -0.8, 0.0, 0.0, 0.0]));
+    assert_eq!(
+        normalize_certificate(u),
+        Some([0.6, 0.0, -0.8, 0.0, 0.0, 0.0])
+    );
     let tiny = u.map(|x| x * 1e-300);
     let n = normalize_certificate(tiny).unwrap();
     assert!((n[0] - 0.6).abs() < 1e-15 && (n[2] + 0.8).abs() < 1e-15);
     assert_eq!(normalize_certificate([0.0; 6]), None);
-    assert_eq!(normalize_certificate([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]), None);
+    assert_eq!(
+        normalize_certificate([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        None
+    );
     // The reach formula against brute force, for directions that some contact can push along.
     let grasp = pressing_from_above();
     let set = grasp_solvers::WrenchSet::new(&grasp, Magnitude::NormalSum);
@@ -280,7 +345,10 @@ fn certificates_are_normalised_and_reach_is_its_formula() {
         let u: [f64; 6] = grasp_solvers::sampling::unit_wrench(&mut rng).into();
         for (c, r) in grasp.contacts().iter().zip(contact_reach(&set, &u)) {
             let b = brute_reach(c, &u);
-            assert!(r >= b - 1e-12 && r <= b + 1e-3 * (1.0 + r.abs()), "{r} vs {b}");
+            assert!(
+                r >= b - 1e-12 && r <= b + 1e-3 * (1.0 + r.abs()),
+                "{r} vs {b}"
+            );
         }
     }
 }

@@ -1,9 +1,7 @@
 //! `graspbench solve`: minimum-σ forces for one grasp file and one wrench.
 
 use grasp_solvers::registry::SavedPreparationError;
-use grasp_solvers::{
-    Grasp, PreparedGrasp, Solution, SolverChoice, Status, Verification, verify,
-};
+use grasp_solvers::{Grasp, PreparedGrasp, Solution, SolverChoice, Status, Verification, verify};
 use serde::Serialize;
 
 use crate::cli::{Format, SolveArgs};
@@ -88,9 +86,11 @@ fn text(grasp: &Grasp, r: &Report) -> String {
                 num(s.relative_gap()),
                 sci(a)
             ),
-            Status::Relaxed => "relaxed: σ is a certified lower bound on σ*; the relaxation's forces \
+            Status::Relaxed => {
+                "relaxed: σ is a certified lower bound on σ*; the relaxation's forces \
                  below lie outside the friction cones\n"
-                .to_string(),
+                    .to_string()
+            }
             _ => String::new(),
         };
     }

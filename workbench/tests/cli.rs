@@ -363,13 +363,13 @@ fn solved_is_within_the_stated_accuracy_of_the_reference() {
                 let sigma = v["sigma"].as_f64().unwrap();
                 let accuracy = v["accuracy"].as_f64().expect("the accuracy is reported");
                 if let Some(lo) = v["lower_bound"].as_f64() {
-                    assert!(sigma >= lo * (1.0 - 1e-12), "{what}: σ below its lower bound");
+                    assert!(
+                        sigma >= lo * (1.0 - 1e-12),
+                        "{what}: σ below its lower bound"
+                    );
                 }
                 match v["status"].as_str().unwrap() {
-                    "solved" => assert!(
-                        (sigma - star).abs() <= (accuracy + 1e-7) * star,
-                        "{what}"
-                    ),
+                    "solved" => assert!((sigma - star).abs() <= (accuracy + 1e-7) * star, "{what}"),
                     "approximate" => {
                         approximate += 1;
                         let up = v["upper_bound"].as_f64().unwrap();
@@ -392,10 +392,19 @@ fn solved_is_within_the_stated_accuracy_of_the_reference() {
     assert!(approximate > 0);
     // The text names what the status means.
     let out = graspbench(&[
-        "solve", "--grasp", grasp, "--wrench", "0,0,1,0,0,0", "--solver", "lp-inner",
+        "solve",
+        "--grasp",
+        grasp,
+        "--wrench",
+        "0,0,1,0,0,0",
+        "--solver",
+        "lp-inner",
     ]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("status approximate") && text.contains("certified in the bounds"), "{text}");
+    assert!(
+        text.contains("status approximate") && text.contains("certified in the bounds"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -424,9 +433,15 @@ fn infeasible_certificates_are_unit_and_name_the_closest_contact() {
         }
         let closest = &v["closest_contact"];
         assert!(closest["contact"].as_u64().unwrap() < 2, "{solver}: {v}");
-        assert!(closest["reach"].as_f64().unwrap().abs() <= 1e-6, "{solver}: {v}");
+        assert!(
+            closest["reach"].as_f64().unwrap().abs() <= 1e-6,
+            "{solver}: {v}"
+        );
     }
     let out = graspbench(&["solve", "--grasp", pinch, "--wrench", "0,0,0,1,0,0"]);
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("unit length") && text.contains("closest contact"), "{text}");
+    assert!(
+        text.contains("unit length") && text.contains("closest contact"),
+        "{text}"
+    );
 }

@@ -206,10 +206,7 @@ fn results_do_not_depend_on_threads_interruptions_or_shards() {
         .filter(|r| &r[run] == "rs-starved")
         .map(|r| r[status].to_string())
         .collect();
-    let solved = starved
-        .iter()
-        .filter(|s| *s == "solved")
-        .count();
+    let solved = starved.iter().filter(|s| *s == "solved").count();
     let mut report_csv = csv::Reader::from_path(one.join("report.csv")).unwrap();
     let rh = report_csv.headers().unwrap().clone();
     let rcol = |name: &str| rh.iter().position(|h| h == name).unwrap();

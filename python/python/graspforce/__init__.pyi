@@ -99,6 +99,12 @@ class Solution:
     def certificate(self) -> Optional[F64]:
         """(6,) infeasibility direction, for status 'infeasible'."""
     @property
+    def closest_contact(self) -> Optional[tuple[int, float]]:
+        """(contact index, reach) closest to pushing along the certificate, for 'infeasible'."""
+    @property
+    def accuracy(self) -> Optional[float]:
+        """The relative accuracy 'solved' was judged against."""
+    @property
     def wrench(self) -> F64: ...
     @property
     def iterations(self) -> int: ...
