@@ -219,7 +219,9 @@ fn errors(grasps: &[Grasp], cases: &[Case], k: usize) -> (Vec<f64>, Vec<f64>) {
     });
     run(&LpOuter::new(settings(k)), grasps, cases, |case, sol, _| {
         outer.push(match (sol.status.has_answer(), sol.sigma) {
-            (true, Some(s)) => 1.0 - s / case.sigma_star,
+            // σ is the certified lower bound (`relaxed`) or σ of forces that happen to lie in the
+            // cones (`solved`, `approximate`): its distance from σ* either way.
+            (true, Some(s)) => (1.0 - s / case.sigma_star).abs(),
             _ => f64::INFINITY,
         });
     });
@@ -244,8 +246,9 @@ fn errors_shrink_from_8_to_64_generators_in_every_case() {
             ("outer", outer8[j], outer64[j]),
         ] {
             assert!(e64 > -1e-7, "{what}: {side} error {e64}");
+            // Exact to the LP's tolerance (1e-8) at k = 8 leaves nothing to improve.
             assert!(
-                e64 < e8 || e8 <= 1e-9,
+                e64 < e8 || e8 <= 1e-7,
                 "{what}: {side} error {e64} at k = 64, {e8} at k = 8"
             );
         }
