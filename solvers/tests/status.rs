@@ -296,12 +296,12 @@ fn a_unique_certificate_is_the_same_from_every_solver() {
                 let what = format!("{name} {magnitude} unit {unit}");
                 let u = check_certificate(&what, &grasp, &sol, &d);
                 let expected = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0];
-                let off = u
-                    .iter()
-                    .zip(&expected)
-                    .map(|(a, b)| (a - b).abs())
-                    .fold(0.0, f64::max);
-                assert!(off <= 1e-6, "{what}: u = {u:?}");
+                // Solvers are accurate in the scaled frame (torques over L), so in grasp units
+                // a force component may be off by L times as much as a torque component.
+                for (k, (a, b)) in u.iter().zip(&expected).enumerate() {
+                    let tol = if k < 3 { 1e-6 * (1.0 + unit) } else { 1e-6 };
+                    assert!((a - b).abs() <= tol, "{what}: u = {u:?}");
+                }
             }
         }
     }
