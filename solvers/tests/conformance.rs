@@ -323,7 +323,7 @@ fn every_solver_conforms_on_the_same_seeded_queries() {
             for ((kind, sol), (_, e, prepared)) in answers.iter().zip(&solvers) {
                 let kind = *kind;
                 let what = format!("{kind} ({}), {what}", sol.status);
-                if !sol.status.is_solved() {
+                if !sol.status.has_answer() {
                     // Only a method whose approximation can miss the wrench may fail, and only as
                     // a numerical failure: the wrench is feasible, so "infeasible" would be false.
                     check!(
@@ -346,6 +346,16 @@ fn every_solver_conforms_on_the_same_seeded_queries() {
                     continue;
                 }
                 let sigma = sol.sigma.unwrap_or_else(|| panic!("{what}: no σ"));
+                if kind == SolverKind::LpOuter && sol.status != Status::Relaxed {
+                    // The relaxation's forces happened to lie in the cones: a feasible answer,
+                    // σ(f) its upper bound, at or above σ*.
+                    check!(
+                        failures,
+                        sol.upper_bound == Some(sigma) && sigma >= sigma_star * (1.0 - 1e-6),
+                        "{what}: feasible outer σ {sigma} vs σ* {sigma_star}"
+                    );
+                    continue;
+                }
                 check_eq!(
                     failures,
                     e.reports_lower,

@@ -273,7 +273,10 @@ fn check_certificate(what: &str, grasp: &Grasp, sol: &Solution, d: &Wrench) -> [
     // On the scale of a unit-normal-force contact wrench, whose torques are about L times its
     // forces.
     let scale = 1.0 + grasp.frame().length;
-    assert!(best <= 1e-6 * scale, "{what}: a contact reaches {best} along u");
+    assert!(
+        best <= 1e-6 * scale,
+        "{what}: a contact reaches {best} along u"
+    );
     assert!(
         (closest.reach - best).abs() <= 1e-3 * (1.0 + best.abs()),
         "{what}: closest {closest:?}, brute force {reaches:?}"
