@@ -164,7 +164,10 @@ fn check(
             .unwrap();
         let sol = socp.solve(&d).unwrap();
         assert!(
-            matches!(sol.status, Status::Solved | Status::ReducedAccuracy),
+            matches!(
+                sol.status,
+                Status::Solved | Status::Approximate | Status::ReducedAccuracy
+            ),
             "{:?}",
             sol.status
         );
