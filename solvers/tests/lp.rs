@@ -185,7 +185,9 @@ fn lp_answers_bracket_the_socp_reference_on_random_grasps() {
                     sigma >= case.sigma_star * (1.0 - 1e-6),
                     "{what}: {sigma} < σ*"
                 );
-                assert_eq!(sol.upper_bound, Some(sigma));
+                if sol.status == Status::Approximate {
+                    assert_eq!(sol.upper_bound, Some(sigma));
+                }
             }
             let check = verify(set, &case.wrench, &sol.contacts);
             assert!(check.residual <= 1e-7, "{what}: {check:?}");

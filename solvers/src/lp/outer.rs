@@ -97,7 +97,9 @@ impl UnitSolve for LpOuterPrepared {
         out.contacts = self.set.to_contact_forces(&forces);
         match out.status {
             Status::Relaxed => out.sigma = out.lower_bound,
-            Status::Solved | Status::Approximate => {
+            // Interior-point forces, in the cones only to the accuracy: as for the SOCP, σ(f) is
+            // no strict upper bound when solved; an approximate answer reports it as its upper end.
+            Status::Approximate => {
                 out.sigma = Some(sigma * scale);
                 out.upper_bound = out.sigma;
             }
