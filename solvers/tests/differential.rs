@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 use grasp_solvers::stress::{self, Family, StressCase};
 use grasp_solvers::{
     CommonSettings, DualBound, HierarchySettings, LpSettings, Magnitude, PreparedGrasp,
-    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverError, SolverKind, Status,
+    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverKind, Status,
     Verification, Wrench, WrenchSet, verify,
 };
 use rand::{RngExt, SeedableRng};
@@ -95,8 +95,8 @@ fn promise(kind: SolverKind) -> Promise {
             feasible_forces: false,
         },
         // Both bounds certified within the tolerance (refined from the located facet), forces
-        // feasible up to rounding; built at ε = 0.5 to keep 500 builds cheap. It refuses grasps
-        // that are not force closure (see `solvers_for`).
+        // feasible up to rounding; built at ε = 0.5 to keep 500 builds cheap, for every grasp
+        // (force closure, a cone, or no interior and the engine).
         SolverKind::Hierarchy => Promise {
             settings: CommonSettings {
                 epsilon: Some(0.5),
@@ -196,18 +196,9 @@ fn solvers_for(
             let choice = SolverChoice::new(kind, &promise(kind).settings)
                 .unwrap_or_else(|e| panic!("{kind}: {e}"));
             assert_eq!(choice.kind(), kind);
+            // Every method takes every grasp, force closure or not (no exception list).
             match choice.prepare(grasp, magnitude) {
                 Ok(prepared) => Some((kind, prepared)),
-                // The hierarchy needs force closure; it may refuse only grasps the closure test
-                // says are not.
-                Err(SolverError::NotForceClosure { .. }) if kind == SolverKind::Hierarchy => {
-                    let closure = grasp_solvers::closure::force_closure(grasp).unwrap();
-                    assert!(
-                        !closure.force_closure,
-                        "{kind} refused a force-closure grasp"
-                    );
-                    None
-                }
                 Err(e) => panic!("{kind}: {e}"),
             }
         })

@@ -25,9 +25,10 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
-use super::{BuildReport, BuildStop, BuildTraceRow, Hierarchy, HierarchySettings};
+use super::structure::{CONE_OFFSET, CONE_SCALE};
+use super::{BuildReport, BuildStop, BuildTraceRow, Hierarchy, HierarchySettings, Shape, Tables};
 use crate::closure::{AxisShots, axis_shots};
-use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE};
+use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
 use crate::sampling::unit_wrench;
@@ -138,8 +139,8 @@ const AXIS_TOLERANCE: f64 = 1e-9;
 
 /// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W` (axis k's positive
 /// point first) and their forces of σ = 1, `m` per point, from [`axis_shots`], which decides force
-/// closure on the way: a grasp that is not is refused with its certificate (grasp units).
-fn axis_points(set: &WrenchSet) -> Result<(AxisPoints, Vec<[f64; 4]>), SolverError> {
+/// closure on the way; `None` when the grasp is not force closure (or an axis was undecided).
+fn axis_points(set: &WrenchSet) -> Result<Option<(AxisPoints, Vec<[f64; 4]>)>, SolverError> {
     match axis_shots(set, AXIS_TOLERANCE)? {
         AxisShots::Closure { sigma, forces } => {
             let points = std::array::from_fn(|j| {
@@ -153,13 +154,163 @@ fn axis_points(set: &WrenchSet) -> Result<(AxisPoints, Vec<[f64; 4]>), SolverErr
             // when the table was collected from an iterator.
             let mut table = Vec::with_capacity(forces.len().next_power_of_two());
             table.extend_from_slice(&forces);
-            Ok((points, table))
+            Ok(Some((points, table)))
         }
-        AxisShots::NotClosure { certificate } => Err(SolverError::NotForceClosure {
-            certificate: certificate
-                .map(|u| set.grasp().frame().direction_to_grasp_units(&u).into()),
-        }),
+        AxisShots::NotClosure { .. } => Ok(None),
     }
+}
+
+/// Directions whose support points [`interior`] chooses from: the twelve ±axes and seeded random
+/// ones.
+const INTERIOR_DIRECTIONS: usize = 64;
+
+/// Below this relative distance from the affine hull of the points chosen so far, a support
+/// point adds no dimension: `W` is taken to have no interior (see [`interior`]).
+const FLAT: f64 = 1e-8;
+
+/// A grasp that is not force closure, built around an interior point (docs/method.md §7.8).
+struct Centred {
+    /// The centre `c` (scaled coordinates): the hull works in `x − c`.
+    centre: [f64; 6],
+    /// The origin's point index, once it is a vertex.
+    origin: Option<u32>,
+    /// The points in scaled coordinates (the hull holds them translated by `−c`).
+    points: Vec<[f64; 6]>,
+}
+
+impl Centred {
+    /// A facet's normal in the query's form and whether it passes through the origin: with the
+    /// hull's `a_F` (`a_Fᵀ(x − c) ≤ 1`), `b_F = 1 + a_Fᵀc`; `u_F = a_F / b_F` when `b_F` exceeds
+    /// [`CONE_OFFSET`], else `CONE_SCALE · a_F/‖a_F‖`.
+    fn query_normal(&self, a: &[f64; 6], vertices: &[u32; 6]) -> ([f64; 6], bool, f64) {
+        let b = 1.0 + dot(a, &self.centre);
+        let through = self.origin.is_some_and(|o| vertices.contains(&o));
+        if through || !(b > CONE_OFFSET) {
+            let n = dot(a, a).sqrt();
+            (a.map(|x| CONE_SCALE * x / n), true, b)
+        } else {
+            (a.map(|x| x / b), false, b)
+        }
+    }
+}
+
+/// An interior point of `W` and a simplex around it: the support points of
+/// [`INTERIOR_DIRECTIONS`] directions, seven of them chosen greedily to be far from the affine hull
+/// of those chosen before (the first the farthest from their mean), and `c` the mean of the seven,
+/// which the simplex holds strictly inside (its barycentric weights are all 1/7, checked by
+/// [`Hull::simplex`]). `None` when the support points span less than R⁶ (to [`FLAT`] of their
+/// spread): `W` then has no interior. Returns the hull (in `x − c`), the seven points' forces and
+/// the centre.
+fn interior(
+    set: &WrenchSet,
+    tolerances: HullTolerances,
+) -> Option<(Hull, Vec<[f64; 4]>, [f64; 6], Vec<[f64; 6]>)> {
+    use rand::SeedableRng;
+    let m = set.contact_count();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xce47_e5ed);
+    let mut support = SupportPoint::new(m);
+    let mut points = Vec::with_capacity(INTERIOR_DIRECTIONS);
+    let mut forces = Vec::with_capacity(INTERIOR_DIRECTIONS * m);
+    for k in 0..INTERIOR_DIRECTIONS {
+        let u = if k < 12 {
+            let mut e = Wrench::zeros();
+            e[k / 2] = if k % 2 == 0 { 1.0 } else { -1.0 };
+            e
+        } else {
+            unit_wrench(&mut rng)
+        };
+        set.support(&u, &mut support);
+        let p: [f64; 6] = support.wrench.into();
+        if p.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        points.push(p);
+        forces.extend_from_slice(&support.forces);
+    }
+    let sub = |a: &[f64; 6], b: &[f64; 6]| -> [f64; 6] { std::array::from_fn(|i| a[i] - b[i]) };
+    let n = points.len() as f64;
+    let mean: [f64; 6] = std::array::from_fn(|i| points.iter().map(|p| p[i]).sum::<f64>() / n);
+    let first = (0..points.len()).max_by(|&i, &j| {
+        let (a, b) = (sub(&points[i], &mean), sub(&points[j], &mean));
+        dot(&a, &a).total_cmp(&dot(&b, &b))
+    })?;
+    let spread = points
+        .iter()
+        .map(|p| dot(&sub(p, &points[first]), &sub(p, &points[first])).sqrt())
+        .fold(0.0, f64::max);
+    if !(spread > 0.0) {
+        return None;
+    }
+    let mut chosen = vec![first];
+    let mut basis: Vec<[f64; 6]> = Vec::with_capacity(6);
+    for _ in 0..6 {
+        let residual = |p: &[f64; 6]| {
+            let mut r = sub(p, &points[first]);
+            for q in &basis {
+                let t = dot(&r, q);
+                r = std::array::from_fn(|i| r[i] - t * q[i]);
+            }
+            r
+        };
+        let (best, r) = points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, residual(p)))
+            .max_by(|a, b| dot(&a.1, &a.1).total_cmp(&dot(&b.1, &b.1)))?;
+        let norm = dot(&r, &r).sqrt();
+        if !(norm > FLAT * spread) {
+            return None;
+        }
+        chosen.push(best);
+        basis.push(r.map(|x| x / norm));
+    }
+    let centre: [f64; 6] =
+        std::array::from_fn(|i| chosen.iter().map(|&j| points[j][i]).sum::<f64>() / 7.0);
+    let simplex: [[f64; 6]; 7] = std::array::from_fn(|k| sub(&points[chosen[k]], &centre));
+    let hull = Hull::simplex(simplex, tolerances).ok()?;
+    let mut table = Vec::with_capacity((8 * m).next_power_of_two());
+    let mut vertices = Vec::with_capacity(8);
+    for &j in &chosen {
+        table.extend_from_slice(&forces[j * m..(j + 1) * m]);
+        vertices.push(points[j]);
+    }
+    Some((hull, table, centre, vertices))
+}
+
+/// The hierarchy of a set without interior: no tables, every query answered by the engine.
+fn engine_only(
+    set: WrenchSet,
+    settings: &HierarchySettings,
+    start: Instant,
+) -> Result<Hierarchy, SolverError> {
+    let report = BuildReport {
+        shape: Shape::Engine,
+        stop: BuildStop::Target,
+        insertions: 0,
+        vertices: 0,
+        facets: 0,
+        facets_created: 0,
+        worst_gap: 0.0,
+        refused: 0,
+        skipped: 0,
+        oracle_calls: INTERIOR_DIRECTIONS,
+        build_ms: start.elapsed().as_secs_f64() * 1e3,
+        memory_bytes: 0,
+        trace: Vec::new(),
+    };
+    Hierarchy::from_tables(Tables {
+        set,
+        settings: *settings,
+        points: Vec::new(),
+        forces: Vec::new(),
+        facet_normals: Vec::new(),
+        deleted_by: Vec::new(),
+        children: Vec::new(),
+        roots: 0,
+        leaves: Vec::new(),
+        report,
+    })
+    .map_err(|m| SolverError::Backend(format!("hierarchy: {m}")))
 }
 
 /// Builds the hierarchy of `grasp` under `magnitude` (see the module docs).
@@ -184,14 +335,40 @@ pub fn build_observed(
     let start = Instant::now();
     let set = WrenchSet::new(grasp, magnitude);
     let m = set.contact_count();
-    let (axes, mut forces) = axis_points(&set)?;
     let tolerances = HullTolerances::default();
-    let mut hull = Hull::cross_polytope(
-        std::array::from_fn(|k| axes[2 * k]),
-        std::array::from_fn(|k| axes[2 * k + 1]),
-        tolerances,
-    )
-    .map_err(|v| SolverError::Backend(format!("hierarchy: initial polytope: {v}")))?;
+    let (mut hull, mut forces, mut centred) = match axis_points(&set)? {
+        Some((axes, forces)) => {
+            let hull = Hull::cross_polytope(
+                std::array::from_fn(|k| axes[2 * k]),
+                std::array::from_fn(|k| axes[2 * k + 1]),
+                tolerances,
+            )
+            .map_err(|v| SolverError::Backend(format!("hierarchy: initial polytope: {v}")))?;
+            (hull, forces, None)
+        }
+        // Not force closure: around an interior point, with the origin as a vertex
+        // (docs/method.md §7.8); without an interior, the engine answers.
+        None => match interior(&set, tolerances) {
+            Some((hull, forces, centre, points)) => (
+                hull,
+                forces,
+                Some(Centred {
+                    centre,
+                    origin: None,
+                    points,
+                }),
+            ),
+            None => return engine_only(set, settings, start),
+        },
+    };
+    if let Some(c) = centred.as_mut() {
+        let origin = c.centre.map(|x| -x);
+        if let Inserted::Added(_) = hull.insert(origin, None) {
+            c.origin = Some(c.points.len() as u32);
+            c.points.push([0.0; 6]);
+            forces.extend(std::iter::repeat_n([0.0; 4], m));
+        }
+    }
     observe(&hull);
 
     let mut support = SupportPoint::new(m);
@@ -199,8 +376,23 @@ pub fn build_observed(
     let mut queue = BinaryHeap::new();
     let mut oracle_calls = 0usize;
     let facet_gap = |set: &WrenchSet, u: &[f64; 6]| set.support_value(&Wrench::from(*u)) - 1.0;
+    // Not force closure: the facets' normals in the query's form, whether each passes through
+    // the origin, and its gap: `h_W(u_F) − 1 = (h_W(a_F) − b_F)/b_F`, or the cone gap
+    // `h_W(a_F) − b_F` of a facet through the origin.
+    let mut normals: Vec<[f64; 6]> = Vec::new();
+    let mut cone: Vec<bool> = Vec::new();
+    let mut centred_gap = |set: &WrenchSet, c: &Centred, a: &[f64; 6], vertices: &[u32; 6]| {
+        let (u, through, b) = c.query_normal(a, vertices);
+        normals.push(u);
+        cone.push(through);
+        let e = set.support_value(&Wrench::from(*a)) - b;
+        if through { e } else { e / b }
+    };
     for (id, f) in hull.facets().iter().enumerate() {
-        let e = facet_gap(&set, &f.normal);
+        let e = match centred.as_ref() {
+            None => facet_gap(&set, &f.normal),
+            Some(c) => centred_gap(&set, c, &f.normal, &f.vertices),
+        };
         oracle_calls += 1;
         gap.push(e);
         queue.push(Queued {
@@ -245,16 +437,26 @@ pub fn build_observed(
         queue.pop();
         set.support(&Wrench::from(facet.normal), &mut support);
         oracle_calls += 1;
-        let p: [f64; 6] = support.wrench.into();
+        let mut p: [f64; 6] = support.wrench.into();
+        if let Some(c) = centred.as_ref() {
+            p = std::array::from_fn(|i| p[i] - c.centre[i]);
+        }
         let live_before = hull.live_count();
         match hull.insert(p, Some(worst.facet)) {
             Inserted::Added(k) => {
                 growth = growth.max(hull.live_count().saturating_sub(live_before));
                 observe(&hull);
                 forces.extend_from_slice(&support.forces);
+                if let Some(c) = centred.as_mut() {
+                    c.points.push(support.wrench.into());
+                }
                 let ins = hull.insertions()[k as usize];
                 for id in ins.first..ins.first + ins.created {
-                    let e = facet_gap(&set, &hull.facets()[id as usize].normal);
+                    let f = &hull.facets()[id as usize];
+                    let e = match centred.as_ref() {
+                        None => facet_gap(&set, &f.normal),
+                        Some(c) => centred_gap(&set, c, &f.normal, &f.vertices),
+                    };
                     oracle_calls += 1;
                     gap.push(e);
                     queue.push(Queued { gap: e, facet: id });
@@ -286,7 +488,17 @@ pub fn build_observed(
         .filter(|(f, _)| f.is_live())
         .map(|(_, g)| *g)
         .fold(0.0, f64::max);
+    let (shape, points, normals, cone) = match centred {
+        None => (
+            Shape::ForceClosure,
+            hull.points().to_vec(),
+            hull.facets().iter().map(|f| f.normal).collect(),
+            vec![false; hull.facets().len()],
+        ),
+        Some(c) => (Shape::Cone, c.points, normals, cone),
+    };
     let report = BuildReport {
+        shape,
         stop,
         insertions: hull.insertions().len(),
         vertices: hull.points().len(),
@@ -300,7 +512,9 @@ pub fn build_observed(
         memory_bytes: 0,
         trace,
     };
-    let mut hierarchy = Hierarchy::assemble(set, *settings, hull, forces, gap, report)?;
+    let mut hierarchy = Hierarchy::assemble(
+        set, *settings, hull, points, normals, cone, forces, gap, report,
+    )?;
     hierarchy.report.build_ms = start.elapsed().as_secs_f64() * 1e3;
     hierarchy.report.memory_bytes = hierarchy.memory_bytes();
     Ok(hierarchy)

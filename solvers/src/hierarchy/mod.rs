@@ -269,6 +269,34 @@ pub enum BuildStop {
     Time,
 }
 
+/// What the hierarchy of a grasp is built around (docs/method.md §7.8).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Shape {
+    /// Force closure: the polytope holds the origin strictly inside (its first twelve vertices
+    /// are the axis points), and every ray from the origin crosses one of its facets.
+    #[default]
+    ForceClosure,
+    /// Not force closure: the polytope is built around an interior point `c` of `W` and has the
+    /// origin as a vertex; the facets through the origin bound its cone. A wrench outside that
+    /// cone is proven infeasible by such a facet's normal or answered by the engine.
+    Cone,
+    /// `W` has no interior in R⁶ (coplanar frictionless contacts, hard fingers on one line, …):
+    /// there is no polytope, and every query is answered by cold ray shooting (the engine).
+    Engine,
+}
+
+impl Shape {
+    /// The name in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::ForceClosure => "force-closure",
+            Shape::Cone => "cone",
+            Shape::Engine => "engine",
+        }
+    }
+}
+
 /// One row of the build trace, after one insertion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BuildTraceRow {
@@ -291,6 +319,9 @@ pub struct BuildTraceRow {
 /// What the build did.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BuildReport {
+    /// What the polytope is built around: force closure, a cone, or nothing (the engine answers).
+    #[serde(default)]
+    pub shape: Shape,
     /// Why it stopped.
     pub stop: BuildStop,
     /// Accepted insertions.
@@ -301,7 +332,8 @@ pub struct BuildReport {
     pub facets: usize,
     /// Facets ever created (the DAG).
     pub facets_created: usize,
-    /// Worst certified gap over the live facets.
+    /// Worst certified gap over the live facets (a facet through the origin counts with its cone
+    /// gap `h_W(a_F)`, see [`Shape::Cone`]).
     pub worst_gap: f64,
     /// Insertions the hull refused (their facets keep their gaps).
     pub refused: usize,

@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::engine::{self, EngineSettings, Observer, Progress, Start, TraceRecorder, Workspace};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::normalize::Normalized;
-use crate::oracle::{SupportOracle, WrenchSet};
+use crate::oracle::{DualBound, SupportOracle, WrenchSet};
 use crate::solution::{Solution, SolverError, Status, TraceRow};
 use crate::solver::{ForceDistributor, PreparedGrasp};
 
@@ -113,6 +113,14 @@ pub struct QueryCounters {
     pub scans: usize,
     /// Answers that failed certification at the located facet and were ray-shot cold instead.
     pub fallbacks: usize,
+    /// Wrenches outside the polytope's cone (a grasp that is not force closure): proven
+    /// infeasible by the facet's normal, or answered by cold ray shooting (docs/method.md §7.8).
+    pub outside_cone: usize,
+    /// Of those, the ones the facet's normal proved infeasible with one oracle call.
+    pub cone_certificates: usize,
+    /// Answers by cold ray shooting because the wrench set has no interior (no polytope,
+    /// [`Shape::Engine`](super::Shape::Engine)).
+    pub engine: usize,
 }
 
 /// Scratch of the refinement, sized for one grasp.
@@ -327,6 +335,13 @@ impl HierarchyPrepared {
             out.set_time(start.elapsed());
             return Ok(());
         }
+        if h.shape() == super::Shape::Engine {
+            // No interior, no polytope: the engine answers (and certifies) every wrench.
+            self.counters.engine += 1;
+            self.refinement.cold(set, &d, observer, out)?;
+            out.set_time(start.elapsed());
+            return Ok(());
+        }
         let from = if self.settings.warm_start {
             self.last_leaf
         } else {
@@ -336,6 +351,34 @@ impl HierarchyPrepared {
             Some((leaf, visited)) => h.finish_location(&d6, leaf, visited, true),
             None => h.locate(&d6, self.settings.locator, from),
         };
+        if let Some(loc) = located.as_ref().filter(|loc| loc.outside) {
+            // Outside the polytope's cone: the facet's normal `a` through the origin proves `d`
+            // infeasible when `h_W(a) ≈ 0 < aᵀd` (the oracle checks it); otherwise `d` may be
+            // feasible beyond the inner cone, and the engine answers from cold.
+            self.counters.outside_cone += 1;
+            self.last_leaf = Some(loc.leaf);
+            out.facets_visited = loc.visited as usize;
+            let u = Wrench::from(h.leaf_normals[loc.leaf as usize]) / super::structure::CONE_SCALE;
+            let bound = DualBound::of(set, &u, &d);
+            if bound.proves_infeasible() {
+                self.counters.cone_certificates += 1;
+                out.status = Status::Infeasible;
+                out.oracle_calls = 1;
+                out.set_certificate(&set.grasp().frame().direction_to_grasp_units(&u));
+                observer.observe(&Progress {
+                    iterations: 0,
+                    oracle_calls: 1,
+                    lower_bound: 0.0,
+                    upper_bound: None,
+                });
+            } else {
+                out.oracle_calls = 1;
+                self.refinement
+                    .cold(set, &d, &mut AfterCertificate { observer, calls: 1 }, out)?;
+            }
+            out.set_time(start.elapsed());
+            return Ok(());
+        }
         let certified = located
             .as_ref()
             .and_then(|loc| h.certify(&d6, loc, &mut self.workspace));

@@ -60,6 +60,10 @@ pub struct Location {
     pub plateau_steps: u32,
     /// Whether the locator fell back to a scan.
     pub scanned: bool,
+    /// The leaf is a facet through the origin with `a_Fᵀd > 0` (or the plateau walk reached one):
+    /// `d` is outside the polytope's cone ([`Shape::Cone`](super::Shape::Cone)), `weights` are
+    /// zero.
+    pub outside: bool,
 }
 
 /// A certified answer, in scaled coordinates; the forces are in the [`QueryWorkspace`].
@@ -128,6 +132,10 @@ impl Hierarchy {
     /// leaf's cone holds `d`; `None` after [`PLATEAU_STEPS`].
     fn settle(&self, d: &ScaledWrench, mut leaf: u32, steps: &mut u32) -> Option<(u32, [f64; 6])> {
         loop {
+            if self.is_cone_leaf(leaf) {
+                // Outside the polytope's cone (or on its boundary): no weights.
+                return Some((leaf, [0.0; 6]));
+            }
             let w = self.weights(leaf, d);
             let scale: f64 = w.iter().map(|x| x.abs()).sum();
             let (j, min) = w
@@ -271,6 +279,7 @@ impl Hierarchy {
                 visited: visited + steps,
                 plateau_steps: steps,
                 scanned,
+                outside: self.is_cone_leaf(leaf),
             });
         }
         let leaf = self.scan_leaves(d);
@@ -283,6 +292,7 @@ impl Hierarchy {
             visited: visited + steps + more,
             plateau_steps: steps + more,
             scanned: true,
+            outside: self.is_cone_leaf(leaf),
         })
     }
 
@@ -303,6 +313,9 @@ impl Hierarchy {
         location: &Location,
         ws: &mut QueryWorkspace,
     ) -> Option<Certified> {
+        if location.outside {
+            return None;
+        }
         let set = &self.set;
         let m = set.contact_count();
         let vertices = &self.leaf_vertices[location.leaf as usize];

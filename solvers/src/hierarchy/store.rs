@@ -7,7 +7,8 @@
 //!     magic "GRSPHIER" (8 bytes) · format version u32 · fingerprint u64 · payload length u64
 //!     payload: settings and build report (JSON, length-prefixed), contact count, then the tables
 //!              — points, vertex forces, every facet's normal and deletion, the insertions'
-//!              children, the roots, the leaves (facet, neighbours, vertices, gap)
+//!              children, the roots, the leaves (facet, neighbours, vertices, gap, cone flag
+//!              u32: 1 for a facet through the origin, docs/method.md §7.8)
 //!     CRC-32 of everything before it (u32)
 //! ```
 //!
@@ -35,7 +36,10 @@ use crate::oracle::{SupportOracle, WrenchSet};
 pub const MAGIC: [u8; 8] = *b"GRSPHIER";
 
 /// The format version this code writes and reads.
-pub const VERSION: u32 = 1;
+///
+/// Version 2 (issue 18): the report names the [`Shape`](super::Shape) (force closure, cone,
+/// engine), every leaf carries a cone flag, and the points of a cone hierarchy are not on the axes.
+pub const VERSION: u32 = 2;
 
 const HEADER: usize = 8 + 4 + 8 + 8;
 
@@ -226,6 +230,7 @@ impl Hierarchy {
             self.leaf_walk[i].neighbours.iter().for_each(|v| p.u32(*v));
             self.leaf_vertices[i].iter().for_each(|v| p.u32(*v));
             p.f64(self.leaf_gap[i]);
+            p.u32(u32::from(self.leaf_cone[i]));
         }
         let payload = p.0;
         let mut out = Writer(Vec::with_capacity(HEADER + payload.len() + 4));
@@ -350,13 +355,18 @@ impl Hierarchy {
             .map(|_| Ok((r.u32()?, r.u32()?)))
             .collect::<Result<Vec<_>, StoreError>>()?;
         let roots = r.u32()?;
-        let n = r.count(4 + 24 + 24 + 8)?;
+        let n = r.count(4 + 24 + 24 + 8 + 4)?;
         let mut leaves = Vec::with_capacity(n);
         for _ in 0..n {
             let id = r.u32()?;
             let neighbours = r.ids6()?;
             let vertices = r.ids6()?;
             let gap = r.f64()?;
+            let cone = match r.u32()? {
+                0 => false,
+                1 => true,
+                k => return Err(corrupt(format!("leaf cone flag {k} (expected 0 or 1)"))),
+            };
             let normal = *facet_normals
                 .get(id as usize)
                 .ok_or_else(|| corrupt(format!("leaf names facet {id}, which does not exist")))?;
@@ -366,6 +376,7 @@ impl Hierarchy {
                 vertices,
                 normal,
                 gap,
+                cone,
             });
         }
         if r.at != r.data.len() {

@@ -13,7 +13,18 @@ use crate::oracle::{SupportOracle, WrenchSet};
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
 
-use super::{BuildReport, HierarchySettings};
+use super::{BuildReport, HierarchySettings, Shape};
+
+/// Length of a cone leaf's stored normal `CONE_SCALE · a_F/‖a_F‖` ([`Shape::Cone`]): the walk and
+/// the scans compare `uᵀd` over leaves, and a facet through the origin has `b_F = 0`, so its
+/// "`a_F/b_F`" is infinite, positive along `d` exactly when `a_Fᵀd > 0` (docs/method.md §7.8).
+/// This length stands for that infinity: far above every other leaf's `u_Fᵀd` (their `b_F` is at
+/// least [`CONE_OFFSET`]) and far below `f32`'s range.
+pub const CONE_SCALE: f64 = 1e20;
+
+/// A facet with `b_F = 1 + a_Fᵀc` at most this (gauge units from the centre `c`) counts as a
+/// facet through the origin.
+pub const CONE_OFFSET: f64 = 1e-9;
 
 /// The tables a hierarchy is made of, as the build produces them or a saved file holds them:
 /// [`Hierarchy::from_tables`] checks their consistency and derives the rest.
@@ -46,6 +57,8 @@ pub(crate) struct StoredLeaf {
     pub(crate) vertices: [u32; 6],
     pub(crate) normal: [f64; 6],
     pub(crate) gap: f64,
+    /// A facet through the origin ([`Shape::Cone`]): its normal bounds the polytope's cone.
+    pub(crate) cone: bool,
 }
 
 /// A leaf as the walk reads it: its normal rounded to `f32` (the walk only compares `uᵀd`; the
@@ -84,23 +97,38 @@ pub struct Hierarchy {
     pub(super) leaf_vertices: Vec<[u32; 6]>,
     pub(super) leaf_inverse: Vec<[f64; 36]>,
     pub(super) leaf_gap: Vec<f64>,
+    /// Per leaf: a facet through the origin ([`Shape::Cone`]), whose stored normal is
+    /// `CONE_SCALE · a_F/‖a_F‖` and whose inverse is not stored (its vertex matrix is singular).
+    pub(super) leaf_cone: Vec<bool>,
+    /// Whether any leaf is a cone leaf (false for force closure: the query never reads
+    /// `leaf_cone` then).
+    pub(super) has_cone: bool,
     /// Leaf facets crossed by the seed directions, and their normals (`f32`) in one small
     /// contiguous table that stays in cache across queries.
     pub(super) seeds: Vec<u32>,
     pub(super) seed_normals: Vec<[f32; 6]>,
     /// σ of the twelve axis points' answers (points `0..12`: `+e_k/σ` at `2k`, `−e_k/σ` at
-    /// `2k + 1`), which cancel a refinement's residual.
-    pub(super) axis_sigma: [f64; 12],
+    /// `2k + 1`), which cancel a refinement's residual; `None` unless [`Shape::ForceClosure`].
+    pub(super) axis_sigma: Option<[f64; 12]>,
     pub(super) report: BuildReport,
 }
 
 impl Hierarchy {
     /// The finished structure from a built hull (every live facet's vertex matrix is inverted
     /// here, once).
+    ///
+    /// `normals` and `cone` are per facet ever created, in the query's form (docs/method.md
+    /// §7.8): `u_F` for a facet the origin's rays cross, `CONE_SCALE · a_F/‖a_F‖` for one through
+    /// the origin; `points` are the vertices in scaled coordinates (the hull's own, translated by
+    /// the centre, for [`Shape::Cone`]).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn assemble(
         set: WrenchSet,
         settings: HierarchySettings,
         hull: Hull,
+        points: Vec<[f64; 6]>,
+        normals: Vec<[f64; 6]>,
+        cone: Vec<bool>,
         forces: Vec<[f64; 4]>,
         gap: Vec<f64>,
         report: BuildReport,
@@ -126,17 +154,18 @@ impl Hierarchy {
                     facet: id as u32,
                     neighbours: f.neighbours.map(|n| leaf_of[n as usize]),
                     vertices: f.vertices,
-                    normal: f.normal,
+                    normal: normals[id],
                     gap: gap[id],
+                    cone: cone[id],
                 }
             })
             .collect();
         Hierarchy::from_tables(Tables {
             set,
             settings,
-            points: hull.points().to_vec(),
+            points,
             forces,
-            facet_normals: facets.iter().map(|f| f.normal).collect(),
+            facet_normals: normals,
             deleted_by: facets.iter().map(|f| f.deleted_by).collect(),
             children: hull
                 .insertions()
@@ -168,6 +197,35 @@ impl Hierarchy {
         let bad = |m: String| Err(m);
         let m = set.contact_count();
         let n_facets = facet_normals.len();
+        let shape = report.shape;
+        if shape == Shape::Engine {
+            // Nothing to locate: every query goes to the engine.
+            if !(points.is_empty() && n_facets == 0 && leaves.is_empty() && children.is_empty()) {
+                return bad("a hierarchy answered by the engine holds no tables".into());
+            }
+            return Ok(Hierarchy {
+                set,
+                settings,
+                points,
+                forces,
+                facet_normals,
+                deleted_by,
+                children,
+                roots: 0,
+                leaf_of: Vec::new(),
+                leaf_normals: Vec::new(),
+                leaf_walk: Vec::new(),
+                leaf_vertices: Vec::new(),
+                leaf_inverse: Vec::new(),
+                leaf_gap: Vec::new(),
+                leaf_cone: Vec::new(),
+                has_cone: false,
+                seeds: Vec::new(),
+                seed_normals: Vec::new(),
+                axis_sigma: None,
+                report,
+            });
+        }
         if forces.len() != points.len() * m || deleted_by.len() != n_facets {
             return bad("inconsistent table sizes".into());
         }
@@ -196,9 +254,14 @@ impl Hierarchy {
                 ));
             }
         }
-        // The first twelve points are the cross-polytope's, on the axes (docs/method.md §7.6).
+        // Force closure: the first twelve points are the cross-polytope's, on the axes
+        // (docs/method.md §7.6).
         let mut axis_sigma = [0.0; 12];
-        for (j, sigma) in axis_sigma.iter_mut().enumerate() {
+        for (j, sigma) in axis_sigma
+            .iter_mut()
+            .enumerate()
+            .take(if shape == Shape::ForceClosure { 12 } else { 0 })
+        {
             let (k, sign) = (j / 2, if j % 2 == 0 { 1.0 } else { -1.0 });
             let on_axis = points.get(j).is_some_and(|p| {
                 p.iter()
@@ -216,6 +279,7 @@ impl Hierarchy {
         let mut leaf_vertices = Vec::with_capacity(leaves.len());
         let mut leaf_inverse = Vec::with_capacity(leaves.len());
         let mut leaf_gap = Vec::with_capacity(leaves.len());
+        let mut leaf_cone = Vec::with_capacity(leaves.len());
         for (i, leaf) in leaves.iter().enumerate() {
             let StoredLeaf {
                 facet: id,
@@ -223,6 +287,7 @@ impl Hierarchy {
                 vertices,
                 normal,
                 gap,
+                cone,
             } = *leaf;
             if neighbours.iter().any(|&n| n as usize >= leaves.len())
                 || vertices.iter().any(|&v| v as usize >= points.len())
@@ -232,13 +297,21 @@ impl Hierarchy {
                     "leaf {i} names neighbours or vertices that do not exist"
                 ));
             }
-            let Some(inv) = vertex_inverse(&points, &vertices) else {
-                return bad(format!("leaf {i} has a singular vertex matrix"));
-            };
             let mut rows = [0.0; 36];
-            for r in 0..6 {
-                for c in 0..6 {
-                    rows[6 * r + c] = inv[(r, c)];
+            if cone {
+                // A facet through the origin: no weights (its vertex matrix holds the origin), a
+                // normal that must give a direction.
+                if shape != Shape::Cone || !normal.iter().all(|x| x.is_finite()) || dot(&normal, &normal) == 0.0 {
+                    return bad(format!("leaf {i} is a cone facet without a direction"));
+                }
+            } else {
+                let Some(inv) = vertex_inverse(&points, &vertices) else {
+                    return bad(format!("leaf {i} has a singular vertex matrix"));
+                };
+                for r in 0..6 {
+                    for c in 0..6 {
+                        rows[6 * r + c] = inv[(r, c)];
+                    }
                 }
             }
             leaf_normals.push(normal);
@@ -249,7 +322,9 @@ impl Hierarchy {
             leaf_vertices.push(vertices);
             leaf_inverse.push(rows);
             leaf_gap.push(gap);
+            leaf_cone.push(cone);
         }
+        let has_cone = leaf_cone.iter().any(|&c| c);
         let mut hierarchy = Hierarchy {
             set,
             settings,
@@ -265,9 +340,11 @@ impl Hierarchy {
             leaf_vertices,
             leaf_inverse,
             leaf_gap,
+            leaf_cone,
+            has_cone,
             seeds: Vec::new(),
             seed_normals: Vec::new(),
-            axis_sigma,
+            axis_sigma: (shape == Shape::ForceClosure).then_some(axis_sigma),
             report,
         };
         hierarchy.seeds = hierarchy.seed_facets(settings.seeds);
@@ -281,6 +358,9 @@ impl Hierarchy {
 
     /// The leaves crossed by `count` fixed directions: the twelve ±axes, then seeded random ones.
     pub(super) fn seed_facets(&self, count: usize) -> Vec<u32> {
+        if self.leaf_normals.is_empty() {
+            return Vec::new();
+        }
         use rand::SeedableRng;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed_f00d);
         let mut seeds: Vec<u32> = (0..count)
@@ -349,17 +429,29 @@ impl Hierarchy {
             + self.leaf_vertices.capacity() * size_of::<[u32; 6]>()
             + self.leaf_inverse.capacity() * size_of::<[f64; 36]>()
             + self.leaf_gap.capacity() * 8
+            + self.leaf_cone.capacity()
             + self.seeds.capacity() * 4
             + self.seed_normals.capacity() * size_of::<[f32; 6]>()
     }
 
     /// The answers for the twelve ±axis wrenches (the initial polytope's vertices), which cancel
-    /// the residual of refined forces.
-    pub fn axis_forces(&self) -> newton::AxisForces<'_> {
-        newton::AxisForces {
-            sigma: self.axis_sigma,
+    /// the residual of refined forces; `None` unless [`Shape::ForceClosure`].
+    pub fn axis_forces(&self) -> Option<newton::AxisForces<'_>> {
+        Some(newton::AxisForces {
+            sigma: self.axis_sigma?,
             forces: &self.forces[..12 * self.set.contact_count()],
-        }
+        })
+    }
+
+    /// What the polytope is built around.
+    pub fn shape(&self) -> Shape {
+        self.report.shape
+    }
+
+    /// Whether leaf `leaf` is a facet through the origin (it bounds the polytope's cone).
+    #[inline]
+    pub fn is_cone_leaf(&self, leaf: u32) -> bool {
+        self.has_cone && self.leaf_cone[leaf as usize]
     }
 
     /// A leaf's vertices as the columns of `cols`, their forces (`m` per column) in `forces` and
