@@ -157,7 +157,8 @@ def test_settings_reach_the_method():
     assert s["max_iterations"] == 7
 
 
-def test_the_hierarchy_needs_force_closure():
-    with pytest.raises(ValueError, match="the grasp is not force closure") as e:
-        gf.Hierarchy.build(pinch(mu_spin=0.0))
-    one_line(e)
+def test_the_hierarchy_takes_grasps_that_are_not_force_closure():
+    # Issue 18: hard fingers on one line cannot twist about it; the hierarchy builds (no interior:
+    # the engine answers) and certifies the torque about the line as infeasible.
+    h = gf.Hierarchy.build(pinch(mu_spin=0.0))
+    assert h.report["shape"] == "engine", h.report

@@ -62,11 +62,8 @@ def test_linearized_lps_bracket_the_closed_forms(magnitude):
 @pytest.mark.parametrize("method", gf.METHODS)
 def test_hard_pinch_cannot_twist_and_certifies_it(method):
     # §10.5: hard fingers on the x axis cannot apply a torque about it.
+    # Every method, the hierarchy included (issue 18: its set has no interior, the engine answers).
     grasp = pinch(mu_spin=0.0)
-    if method == "hierarchy":
-        with pytest.raises(ValueError, match="not force closure"):
-            gf.prepare(grasp, method=method)
-        return
     solver = gf.prepare(grasp, method=method)
     sol = solver.solve([0, 0, 0, 1, 0, 0])
     assert sol.status == "infeasible", sol

@@ -1,6 +1,11 @@
 //! Seeded random force-closure grasps and wrench directions: the inputs every test and benchmark
 //! draws from.
 //!
+//! Three shapes draw grasps that are never force closure, kept as drawn (issue 18): contacts on
+//! the upper cap of a sphere ([`Shape::PressedFromAbove`], an object pressed onto a table), on its
+//! lower cap ([`Shape::HeldFromBelow`], held up against gravity) and on its equator
+//! ([`Shape::Planar`], normals in one plane).
+//!
 //! A [`GraspSampler`] puts contacts on a sphere, a box or a cylinder with inward normals (optionally
 //! tilted by a random angle), draws μ and μ_s from ranges, makes some contacts hard fingers or
 //! frictionless, and keeps drawing until the grasp is force closure, as decided (with a
@@ -49,6 +54,25 @@ pub enum Shape {
         /// Semi-axes `a, b, c` along x, y, z.
         semi_axes: [f64; 3],
     },
+    /// The cap of a sphere within 35° of `+z`, inward normals: every contact pushes down (with
+    /// μ ≤ 1), so no draw is force closure and none is rejected for it.
+    PressedFromAbove {
+        /// Radius.
+        radius: f64,
+    },
+    /// The cap of a sphere within 35° of `−z`: every contact pushes up, as a palm holding an
+    /// object against gravity; never force closure.
+    HeldFromBelow {
+        /// Radius.
+        radius: f64,
+    },
+    /// The equator `z = 0` of a sphere, inward normals in that plane: a planar grasp, kept
+    /// whether or not it is force closure (soft fingers can make it so, hard fingers with small μ
+    /// mostly do not).
+    Planar {
+        /// Radius.
+        radius: f64,
+    },
 }
 
 impl Shape {
@@ -73,7 +97,19 @@ impl Shape {
             Shape::Ellipsoid { semi_axes } => {
                 semi_axes.iter().try_for_each(|&a| positive("semi_axes", a))
             }
+            Shape::PressedFromAbove { radius }
+            | Shape::HeldFromBelow { radius }
+            | Shape::Planar { radius } => positive("radius", radius),
         }
+    }
+
+    /// Whether the sampler keeps only force-closure draws of this shape (the closed surfaces);
+    /// the caps and the equator keep every draw.
+    pub fn requires_closure(&self) -> bool {
+        !matches!(
+            self,
+            Shape::PressedFromAbove { .. } | Shape::HeldFromBelow { .. } | Shape::Planar { .. }
+        )
     }
 
     /// A point on the surface, uniform by area, with its inward unit normal.
@@ -143,6 +179,24 @@ impl Shape {
                         return (p, -gradient.normalize());
                     }
                 }
+            }
+            Shape::PressedFromAbove { radius } | Shape::HeldFromBelow { radius } => {
+                // Uniform by area on the cap: z uniform in [cos 35°, 1].
+                let side = if matches!(self, Shape::PressedFromAbove { .. }) {
+                    1.0
+                } else {
+                    -1.0
+                };
+                let z = uniform(rng, 35f64.to_radians().cos(), 1.0);
+                let phi = uniform(rng, 0.0, 2.0 * PI);
+                let r = (1.0 - z * z).sqrt();
+                let n = Vector3::new(r * phi.cos(), r * phi.sin(), side * z);
+                (n * radius, -n)
+            }
+            Shape::Planar { radius } => {
+                let phi = uniform(rng, 0.0, 2.0 * PI);
+                let n = Vector3::new(phi.cos(), phi.sin(), 0.0);
+                (n * radius, -n)
             }
         }
     }
@@ -292,11 +346,19 @@ impl GraspSampler {
         contacts.map_err(|e| format!("a drawn grasp is invalid: {e}"))
     }
 
-    /// Draws until a force-closure grasp with margin ≥ `min_margin` comes up.
+    /// Draws until a force-closure grasp with margin ≥ `min_margin` comes up; for a shape that
+    /// does not [require closure](Shape::requires_closure), the first draw (margin 0).
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<SampledGrasp, String> {
         self.validate()?;
         for rejected in 0..self.max_draws {
             let grasp = self.draw_valid(rng)?;
+            if !self.shape.requires_closure() {
+                return Ok(SampledGrasp {
+                    grasp,
+                    margin: 0.0,
+                    rejected,
+                });
+            }
             let test = force_closure(&grasp).map_err(|e| e.to_string())?;
             if test.force_closure && test.margin >= self.min_margin {
                 return Ok(SampledGrasp {

@@ -17,6 +17,11 @@
 //!   object off the face.
 //! * [`Family::FrictionlessMix`] — 30–70% frictionless contacts among hard and soft ones.
 //! * [`Family::Millimetre`] — an ordinary grasp in millimetres (positions, `μ_s` and torques).
+//! * [`Family::PressedFromAbove`] — 3–5 fingertips on the upper cap of a sphere (polar angle at
+//!   most 35°) pushing into it: the object pressed onto a table from above, never force closure.
+//! * [`Family::HeldFromBelow`] — 3–5 contacts on the lower cap of a sphere (a cup on a palm,
+//!   the classic grasping-force setting): never force closure; every odd wrench is the support
+//!   against gravity (an upward force through the centre) with a small random disturbance.
 //!
 //! Every family mixes soft, hard and frictionless contacts, `μ ∈ [0.1, 1]`, and `μ_s` a length
 //! proportional to the grasp's size. A draw's required wrenches alternate between two kinds, each
@@ -58,11 +63,15 @@ pub enum Family {
     FrictionlessMix,
     /// An ordinary grasp in millimetres.
     Millimetre,
+    /// Fingertips on the upper cap of a sphere, pushing down.
+    PressedFromAbove,
+    /// Contacts on the lower cap of a sphere, holding it up against gravity.
+    HeldFromBelow,
 }
 
 impl Family {
     /// Every family, in the order of the module docs.
-    pub const ALL: [Family; 7] = [
+    pub const ALL: [Family; 9] = [
         Family::Clustered,
         Family::Offset,
         Family::Planar,
@@ -70,6 +79,8 @@ impl Family {
         Family::BoxFace,
         Family::FrictionlessMix,
         Family::Millimetre,
+        Family::PressedFromAbove,
+        Family::HeldFromBelow,
     ];
 
     /// The family's label.
@@ -82,6 +93,8 @@ impl Family {
             Family::BoxFace => "box-face",
             Family::FrictionlessMix => "frictionless-mix",
             Family::Millimetre => "millimetre",
+            Family::PressedFromAbove => "pressed-from-above",
+            Family::HeldFromBelow => "held-from-below",
         }
     }
 }
@@ -223,6 +236,20 @@ pub fn draw<R: Rng + ?Sized>(
                 format!("radius={radius:.1}mm"),
             )
         }
+        Family::PressedFromAbove | Family::HeldFromBelow => {
+            let m = rng.random_range(3..=5);
+            let side = if family == Family::PressedFromAbove {
+                1.0
+            } else {
+                -1.0
+            };
+            (
+                on_cap(rng, m, side, 0.1),
+                log_uniform(rng, 1e-2, 10.0),
+                0.0,
+                String::new(),
+            )
+        }
     };
     // A random rigid placement: rotation, scale, then the centre at `distance` from the origin.
     let rotation = random_rotation(rng);
@@ -248,6 +275,14 @@ pub fn draw<R: Rng + ?Sized>(
         .map(|k| {
             let magnitude = log_uniform(rng, 1e-2, 1e2);
             let direction = unit_wrench(rng) * magnitude;
+            if family == Family::HeldFromBelow && k % 2 == 1 {
+                // Support against gravity: an upward force through the sphere's centre, and a
+                // disturbance of 10% of it in scaled coordinates.
+                let up = rotation * Vector3::z() * magnitude;
+                let torque = centre.cross(&up);
+                let support = Wrench::new(up.x, up.y, up.z, torque.x, torque.y, torque.z);
+                return support + frame.to_grasp_units(&(direction * 0.1));
+            }
             if k % 2 == 0 {
                 frame.to_grasp_units(&direction)
             } else {
@@ -357,6 +392,33 @@ fn on_sphere<R: Rng + ?Sized>(
         .collect()
 }
 
+/// `m` points on the cap of the unit sphere around `side · e_z` (polar angle at most 35°: with μ ≤ 1 and
+/// the tilt, every force the contacts can apply has a component along `−side · e_z`), with
+/// inward normals tilted by up to `noise` rad.
+fn on_cap<R: Rng + ?Sized>(
+    rng: &mut R,
+    m: usize,
+    side: f64,
+    noise: f64,
+) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    (0..m)
+        .map(|_| {
+            let z = uniform(rng, 0.82, 1.0);
+            let phi = uniform(rng, 0.0, 2.0 * PI);
+            let r = (1.0 - z * z).sqrt();
+            let p = Vector3::new(r * phi.cos(), r * phi.sin(), side * z);
+            let axis = unit_vector3(rng).cross(&p);
+            let n = if axis.norm() > 1e-9 {
+                Rotation3::from_axis_angle(&Unit::new_normalize(axis), uniform(rng, 0.0, noise))
+                    * -p
+            } else {
+                -p
+            };
+            (p, n)
+        })
+        .collect()
+}
+
 fn random_rotation<R: Rng + ?Sized>(rng: &mut R) -> Rotation3<f64> {
     let axis = Unit::new_normalize(unit_vector3(rng));
     Rotation3::from_axis_angle(&axis, uniform(rng, 0.0, 2.0 * PI))
@@ -450,6 +512,37 @@ mod tests {
                     .iter()
                     .all(|k| (k.normal() - n0).norm() < 1e-12)
             );
+        }
+    }
+
+    #[test]
+    fn pressed_and_held_grasps_push_one_way_and_are_never_force_closure() {
+        for (family, side) in [
+            (Family::PressedFromAbove, 1.0),
+            (Family::HeldFromBelow, -1.0),
+        ] {
+            for c in family_cases(family, 8) {
+                assert!(
+                    !force_closure(&c.grasp).unwrap().force_closure,
+                    "{}",
+                    c.label
+                );
+                // The contacts all on one cap: their mean position is off the centre along
+                // ±z of the draw's rotation, and every normal points back across the centre.
+                let centroid: Vector3<f64> = c
+                    .grasp
+                    .contacts()
+                    .iter()
+                    .map(|k| k.position())
+                    .sum::<Vector3<f64>>()
+                    / c.grasp.len() as f64;
+                let axis = centroid.normalize();
+                for k in c.grasp.contacts() {
+                    // Within 2 × 35° + the tilt of the centroid's direction.
+                    assert!(k.position().normalize().dot(&axis) > 0.2, "{}", c.label);
+                    assert!(k.normal().dot(&axis) < -0.2, "{} {side}", c.label);
+                }
+            }
         }
     }
 

@@ -199,3 +199,49 @@ fn repeated_hierarchy_queries_allocate_nothing() {
         }
     }
 }
+
+#[test]
+fn repeated_hierarchy_queries_of_grasps_that_are_not_force_closure_allocate_nothing() {
+    // Issue 18: the line of hard fingers has no interior (the engine answers), the box face is a
+    // cone hierarchy (certificates from facets through the origin, refinements, cold shots);
+    // every path of the query runs here, with no exception for the hierarchy.
+    use grasp_solvers::{HierarchyMethod, HierarchySettings, Locator};
+    let line = grasp_solvers::Grasp::new(vec![
+        grasp_solvers::Contact::new(0, [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+        grasp_solvers::Contact::new(1, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.5, 0.0).unwrap(),
+    ])
+    .unwrap();
+    let face = grasp_solvers::Grasp::new(
+        (0..4)
+            .map(|i| {
+                let a = i as f64 * 1.7;
+                grasp_solvers::Contact::new(i, [a.cos(), a.sin(), 1.0], [0.0, 0.0, -1.0], 0.5, 0.02)
+                    .unwrap()
+            })
+            .collect(),
+    )
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for grasp in [line, face] {
+        let wrenches = wrench_directions(&grasp, 40, &mut rng);
+        for magnitude in Magnitude::ALL {
+            for locator in Locator::ALL {
+                for tolerance in [10.0, 1e-6] {
+                    let mut solver = HierarchyMethod::new(HierarchySettings {
+                        epsilon: Some(0.5),
+                        tolerance,
+                        locator,
+                        ..Default::default()
+                    })
+                    .prepare(&grasp, magnitude)
+                    .unwrap();
+                    let (infeasible, count) =
+                        count_after_the_first(&mut solver, &wrenches, Status::Infeasible);
+                    let label = format!("{magnitude} {locator} tol={tolerance}");
+                    assert!(infeasible >= 10, "{label}: only {infeasible} infeasible");
+                    assert_eq!(count, 0, "{label}: {count} allocations");
+                }
+            }
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! Conformance: every method in `SolverKind::ALL` answers the same seeded queries — the closed
 //! forms of docs/method.md §10 and random grasps of every family × wrench directions × all four
-//! magnitudes — and is checked against the SOCP reference at tolerance 1e-10 and against every
+//! magnitudes, and grasps that are not force closure (pressed from above, held from below, planar)
+//! with wrenches they can balance — and is checked against the SOCP reference at tolerance 1e-10 and against every
 //! other method's certified bounds.
 //!
 //! Each method declares what it promises in [`expectation`], an exhaustive `match` on
@@ -216,6 +217,26 @@ fn groups() -> Vec<Group> {
             }
         }
     }
+    // Grasps that are not force closure (issue 18): 3 per family, 4 wrenches each that the grasp
+    // can balance (means of support points), so that the reference answers every one; every
+    // method, the hierarchy included, must answer them — no exception list.
+    for (j, (family, sampler)) in common::non_closure_families().into_iter().enumerate() {
+        for (g, sampled) in common::grasps(&sampler, 700 + j as u64, 3)
+            .into_iter()
+            .enumerate()
+        {
+            let mut rng = ChaCha8Rng::seed_from_u64(800 + 10 * j as u64 + g as u64);
+            let ws = common::feasible_wrenches(&sampled.grasp, 4, &mut rng);
+            for magnitude in Magnitude::ALL {
+                groups.push(Group {
+                    label: format!("{family} #{g}"),
+                    grasp: sampled.grasp.clone(),
+                    magnitude,
+                    wrenches: ws.iter().map(|d| (*d, None)).collect(),
+                });
+            }
+        }
+    }
     groups
 }
 
@@ -282,7 +303,8 @@ fn every_solver_conforms_on_the_same_seeded_queries() {
         for (d, closed_form) in &group.wrenches {
             let what = format!("{} {} {:?}", group.label, group.magnitude, d.as_slice());
             let r = reference.solve(d).unwrap();
-            // The fixtures are force closure, so the reference must answer every query.
+            // Every wrench is feasible (force closure, or a mean of support points), so the
+            // reference must answer every query.
             assert!(r.status.is_solved(), "{what}: reference {}", r.status);
             let sigma_star = r.sigma.unwrap();
             if let Some(exact) = closed_form {

@@ -24,8 +24,8 @@ use std::collections::BTreeMap;
 use grasp_solvers::stress::{self, Family, StressCase};
 use grasp_solvers::{
     CommonSettings, DualBound, HierarchySettings, LpSettings, Magnitude, PreparedGrasp,
-    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverKind, Status,
-    Verification, Wrench, WrenchSet, verify,
+    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverKind, Status, Verification,
+    Wrench, WrenchSet, verify,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,8 +1,8 @@
 //! The polytope hierarchy against independent references: the SOCP optimum at tolerance 1e-10
 //! (its bounds contain σ*, its own answer is within its certified gap, refined answers within 1e-6),
 //! `verify` on every answer, a brute-force scan of every leaf for every locator, the hull's
-//! invariants after every insertion of a build (random and symmetric grasps), the refusal of
-//! grasps that are not force closure, saved files that are truncated, corrupt, of another version
+//! invariants after every insertion of a build (random and symmetric grasps), grasps that are not
+//! force closure (a cone, or no interior) against the SOCP, saved files that are truncated, corrupt, of another version
 //! or of another grasp, trajectories and budgets.
 
 mod common;
@@ -191,36 +191,96 @@ fn answers_are_certified_and_contain_the_socp_optimum() {
     assert!(own >= 400 && refined >= 400, "{own} {refined}");
 }
 
+/// Four contacts on one face of a box, pushing into it (not force closure, full-dimensional `W`).
+fn box_face() -> Grasp {
+    Grasp::new(
+        (0..4)
+            .map(|i| {
+                let a = i as f64 * 1.7;
+                Contact::new(i, [a.cos(), a.sin(), 1.0], [0.0, 0.0, -1.0], 0.5, 0.02).unwrap()
+            })
+            .collect(),
+    )
+    .unwrap()
+}
+
 #[test]
-fn a_grasp_that_is_not_force_closure_is_refused_with_its_certificate() {
-    let grasp = common::hard_pinch(1.0);
-    for magnitude in Magnitude::ALL {
-        let err = build(&grasp, magnitude, &HierarchySettings::default()).unwrap_err();
-        let SolverError::NotForceClosure {
-            certificate: Some(u),
-        } = err
-        else {
-            panic!("{magnitude}: {err}");
-        };
-        assert!(err.to_string().contains("not force closure"), "{err}");
-        // No contact force of the grasp has a positive component along u.
-        let set = grasp_solvers::WrenchSet::new(&grasp, magnitude);
-        let scaled = grasp.frame().direction_from_grasp_units(&Wrench::from(u));
-        assert!(
-            set.support_value(&scaled) <= 1e-9 * scaled.norm(),
-            "{magnitude}"
-        );
-        // The registry reports it the same way.
-        let choice = grasp_solvers::SolverChoice::new(
-            grasp_solvers::SolverKind::Hierarchy,
-            &Default::default(),
-        )
-        .unwrap();
-        assert!(matches!(
-            choice.prepare(&grasp, magnitude),
-            Err(SolverError::NotForceClosure { .. })
-        ));
+fn grasps_that_are_not_force_closure_are_answered_and_certified() {
+    use grasp_solvers::DualBound;
+    use grasp_solvers::hierarchy::Shape;
+    // A cone hierarchy (the box face, grasps held from below) and a set without interior (hard
+    // fingers on one line: the engine), against the SOCP at 1e-10: every feasible wrench answered
+    // to the certified tolerance, every infeasible one certified by a direction the oracle
+    // re-checks, and a saved file answering the same.
+    let held = common::non_closure_families()
+        .into_iter()
+        .flat_map(|(_, sampler)| common::grasps(&sampler, 41, 2))
+        .map(|s| s.grasp);
+    let grasps: Vec<Grasp> = [box_face(), common::hard_pinch(1.0)]
+        .into_iter()
+        .chain(held)
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(18);
+    let (mut solved, mut infeasible, mut shapes) = (0, 0, std::collections::BTreeSet::new());
+    for grasp in &grasps {
+        let mut wrenches = wrench_directions(grasp, 12, &mut rng);
+        wrenches.extend(common::feasible_wrenches(grasp, 12, &mut rng));
+        for magnitude in Magnitude::ALL {
+            let settings = HierarchySettings {
+                epsilon: Some(0.5),
+                ..Default::default()
+            };
+            let h = Arc::new(build(grasp, magnitude, &settings).unwrap());
+            assert_ne!(h.shape(), Shape::ForceClosure, "{magnitude}");
+            shapes.insert(h.shape().name());
+            let loaded = Hierarchy::from_bytes(&h.to_bytes(), grasp, magnitude).unwrap();
+            assert_eq!(loaded.shape(), h.shape());
+            let mut prepared = HierarchyPrepared::new(Arc::clone(&h), settings).unwrap();
+            let mut reloaded = HierarchyPrepared::new(Arc::new(loaded), settings).unwrap();
+            let mut reference = Socp::new(SocpSettings::reference())
+                .prepare(grasp, magnitude)
+                .unwrap();
+            let set = grasp_solvers::WrenchSet::new(grasp, magnitude);
+            for w in &wrenches {
+                let what = format!("{magnitude} {:?}", w.as_slice());
+                let r = reference.solve(w).unwrap();
+                let sol = prepared.solve(w).unwrap();
+                assert_eq!(reloaded.solve(w).unwrap().status, sol.status, "{what}");
+                match sol.status {
+                    Status::Solved => {
+                        solved += 1;
+                        let (sigma, star) = (sol.sigma.unwrap(), r.sigma.unwrap());
+                        assert!(r.status.is_solved(), "{what}: reference {}", r.status);
+                        assert!(
+                            (sigma - star).abs() <= 2e-6 * star,
+                            "{what}: {sigma} vs {star}"
+                        );
+                        let v = verify(&set, w, &sol.contacts);
+                        assert!(v.passes(1e-8), "{what}: {v:?}");
+                        assert!(sol.relative_gap().unwrap() <= 1e-6, "{what}");
+                    }
+                    Status::Infeasible => {
+                        infeasible += 1;
+                        assert!(
+                            !r.status.is_solved(),
+                            "{what}: reference solved {:?}",
+                            r.sigma
+                        );
+                        let u = Wrench::from(sol.certificate.unwrap());
+                        let u = grasp.frame().direction_from_grasp_units(&u);
+                        let d = set.scale_wrench(w);
+                        assert!(DualBound::of(&set, &u, &d).proves_infeasible(), "{what}");
+                    }
+                    other => panic!("{what}: {other}"),
+                }
+            }
+        }
     }
+    assert!(solved >= 200 && infeasible >= 100, "{solved} {infeasible}");
+    assert!(
+        shapes.contains("cone") && shapes.contains("engine"),
+        "{shapes:?}"
+    );
 }
 
 #[test]

@@ -195,6 +195,9 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             ShapeArg::Ellipsoid => Shape::Ellipsoid {
                 semi_axes: [1.0, 0.7, 0.5],
             },
+            ShapeArg::PressedFromAbove => Shape::PressedFromAbove { radius: 1.0 },
+            ShapeArg::HeldFromBelow => Shape::HeldFromBelow { radius: 1.0 },
+            ShapeArg::Planar => Shape::Planar { radius: 1.0 },
         },
         contacts: args.contacts,
         mu: args.mu,

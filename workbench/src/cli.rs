@@ -144,6 +144,12 @@ pub enum ShapeArg {
     Cylinder,
     /// Ellipsoid with semi-axes 1 × 0.7 × 0.5.
     Ellipsoid,
+    /// Upper cap of the unit sphere (within 35° of +z), pushing down: never force closure.
+    PressedFromAbove,
+    /// Lower cap of the unit sphere, holding it up against gravity: never force closure.
+    HeldFromBelow,
+    /// Equator of the unit sphere, normals in its plane: kept force closure or not.
+    Planar,
 }
 
 impl ShapeArg {
@@ -154,6 +160,9 @@ impl ShapeArg {
             ShapeArg::Box => "box",
             ShapeArg::Cylinder => "cylinder",
             ShapeArg::Ellipsoid => "ellipsoid",
+            ShapeArg::PressedFromAbove => "pressed-from-above",
+            ShapeArg::HeldFromBelow => "held-from-below",
+            ShapeArg::Planar => "planar",
         }
     }
 }

@@ -168,6 +168,10 @@ const INTERIOR_DIRECTIONS: usize = 64;
 /// point adds no dimension: `W` is taken to have no interior (see [`interior`]).
 const FLAT: f64 = 1e-8;
 
+/// Facets with `b_F = 1 + a_Fᵀc` below this (the origin within 10% of the facet's plane, in the
+/// gauge from `c`) are not refined by the build (see [`build_observed`]).
+const NEAR_ORIGIN: f64 = 0.1;
+
 /// A grasp that is not force closure, built around an interior point (docs/method.md §7.8).
 struct Centred {
     /// The centre `c` (scaled coordinates): the hull works in `x − c`.
@@ -252,9 +256,12 @@ fn interior(
             }
             r
         };
+        // The origin (the support point of every direction `W` does not reach) is inserted as a
+        // vertex afterwards, never chosen here.
         let (best, r) = points
             .iter()
             .enumerate()
+            .filter(|(_, p)| dot(p, p) > (FLAT * spread) * (FLAT * spread))
             .map(|(i, p)| (i, residual(p)))
             .max_by(|a, b| dot(&a.1, &a.1).total_cmp(&dot(&b.1, &b.1)))?;
         let norm = dot(&r, &r).sqrt();
@@ -381,24 +388,38 @@ pub fn build_observed(
     // `h_W(a_F) − b_F` of a facet through the origin.
     let mut normals: Vec<[f64; 6]> = Vec::new();
     let mut cone: Vec<bool> = Vec::new();
-    let mut centred_gap = |set: &WrenchSet, c: &Centred, a: &[f64; 6], vertices: &[u32; 6]| {
+    let mut unqueued: Vec<bool> = Vec::new();
+    // The facets through the origin are not refined: the polytope's cone is a polyhedral cone
+    // whose facet count grows with the square of its rays (a 4-contact grasp reached 10⁵ facets
+    // at 300 insertions), so a wrench outside it is certified or answered by the engine instead.
+    // Nor are the facets near the origin (`b_F` below `NEAR_ORIGIN`): rays between the cones of
+    // `P` and `W` have no finite gap, so no build reaches ε near the cone's boundary; those
+    // facets keep their certified gaps and a query through them is refined by the engine.
+    let centred_gap = |set: &WrenchSet, c: &Centred, a: &[f64; 6], vertices: &[u32; 6]| {
         let (u, through, b) = c.query_normal(a, vertices);
-        normals.push(u);
-        cone.push(through);
         let e = set.support_value(&Wrench::from(*a)) - b;
-        if through { e } else { e / b }
+        let queued = !through && b >= NEAR_ORIGIN;
+        (u, queued, through, if through { e } else { e / b })
     };
     for (id, f) in hull.facets().iter().enumerate() {
-        let e = match centred.as_ref() {
-            None => facet_gap(&set, &f.normal),
-            Some(c) => centred_gap(&set, c, &f.normal, &f.vertices),
+        let (e, queued) = match centred.as_ref() {
+            None => (facet_gap(&set, &f.normal), true),
+            Some(c) => {
+                let (u, queued, through, e) = centred_gap(&set, c, &f.normal, &f.vertices);
+                normals.push(u);
+                cone.push(through);
+                unqueued.push(!queued);
+                (e, queued)
+            }
         };
         oracle_calls += 1;
         gap.push(e);
-        queue.push(Queued {
-            gap: e,
-            facet: id as FacetId,
-        });
+        if queued {
+            queue.push(Queued {
+                gap: e,
+                facet: id as FacetId,
+            });
+        }
     }
     let mut probes = settings
         .trace_build
@@ -453,13 +474,22 @@ pub fn build_observed(
                 let ins = hull.insertions()[k as usize];
                 for id in ins.first..ins.first + ins.created {
                     let f = &hull.facets()[id as usize];
-                    let e = match centred.as_ref() {
-                        None => facet_gap(&set, &f.normal),
-                        Some(c) => centred_gap(&set, c, &f.normal, &f.vertices),
+                    let (e, queued) = match centred.as_ref() {
+                        None => (facet_gap(&set, &f.normal), true),
+                        Some(c) => {
+                            let (u, queued, through, e) =
+                                centred_gap(&set, c, &f.normal, &f.vertices);
+                            normals.push(u);
+                            cone.push(through);
+                            unqueued.push(!queued);
+                            (e, queued)
+                        }
                     };
                     oracle_calls += 1;
                     gap.push(e);
-                    queue.push(Queued { gap: e, facet: id });
+                    if queued {
+                        queue.push(Queued { gap: e, facet: id });
+                    }
                 }
             }
             // Not beyond by more than the hull's tolerance: the gap is rounding; the facet
@@ -481,12 +511,14 @@ pub fn build_observed(
             });
         }
     };
+    // Over the facets the build refines (for a cone: not those through or near the origin).
     let worst_gap = hull
         .facets()
         .iter()
         .zip(&gap)
-        .filter(|(f, _)| f.is_live())
-        .map(|(_, g)| *g)
+        .enumerate()
+        .filter(|(id, (f, _))| f.is_live() && !unqueued.get(*id).copied().unwrap_or(false))
+        .map(|(_, (_, g))| *g)
         .fold(0.0, f64::max);
     let (shape, points, normals, cone) = match centred {
         None => (

@@ -332,8 +332,9 @@ pub struct BuildReport {
     pub facets: usize,
     /// Facets ever created (the DAG).
     pub facets_created: usize,
-    /// Worst certified gap over the live facets (a facet through the origin counts with its cone
-    /// gap `h_W(a_F)`, see [`Shape::Cone`]).
+    /// Worst certified gap over the live facets (for [`Shape::Cone`], over those the origin's
+    /// rays cross; the facets through the origin keep their cone gap `h_W(a_F)` in the leaf
+    /// gaps and are not refined).
     pub worst_gap: f64,
     /// Insertions the hull refused (their facets keep their gaps).
     pub refused: usize,

@@ -301,7 +301,10 @@ impl Hierarchy {
             if cone {
                 // A facet through the origin: no weights (its vertex matrix holds the origin), a
                 // normal that must give a direction.
-                if shape != Shape::Cone || !normal.iter().all(|x| x.is_finite()) || dot(&normal, &normal) == 0.0 {
+                if shape != Shape::Cone
+                    || !normal.iter().all(|x| x.is_finite())
+                    || dot(&normal, &normal) == 0.0
+                {
                     return bad(format!("leaf {i} is a cone facet without a direction"));
                 }
             } else {

@@ -95,3 +95,61 @@ pub fn families() -> Vec<(&'static str, GraspSampler)> {
 pub fn grasps(sampler: &GraspSampler, seed: u64, count: usize) -> Vec<SampledGrasp> {
     sampler.sample_many(seed, count).expect("family samples")
 }
+
+/// Random families that are not force closure (issue 18): an object pressed from above, held from
+/// below against gravity, and a planar grasp of hard fingers.
+pub fn non_closure_families() -> Vec<(&'static str, GraspSampler)> {
+    let base = GraspSampler::default();
+    vec![
+        (
+            "pressed-from-above",
+            GraspSampler {
+                shape: Shape::PressedFromAbove { radius: 1.0 },
+                contacts: 3,
+                ..base
+            },
+        ),
+        (
+            "held-from-below",
+            GraspSampler {
+                shape: Shape::HeldFromBelow { radius: 1.0 },
+                contacts: 4,
+                hard_fraction: 0.5,
+                ..base
+            },
+        ),
+        (
+            "planar-hard",
+            GraspSampler {
+                shape: Shape::Planar { radius: 1.0 },
+                contacts: 4,
+                hard_fraction: 1.0,
+                mu: [0.2, 0.5],
+                ..base
+            },
+        ),
+    ]
+}
+
+/// `count` wrenches (grasp units) the grasp can surely balance: each the mean of three support
+/// points of `W` (normal-sum) in seeded random directions, so inside `W` — feasible whether or
+/// not the grasp is force closure — and never zero unless `W` is.
+pub fn feasible_wrenches<R: rand::Rng + ?Sized>(
+    grasp: &Grasp,
+    count: usize,
+    rng: &mut R,
+) -> Vec<Wrench> {
+    use grasp_solvers::{SupportOracle, SupportPoint, WrenchSet};
+    let set = WrenchSet::new(grasp, Magnitude::NormalSum);
+    let mut point = SupportPoint::new(grasp.len());
+    (0..count)
+        .map(|_| {
+            let mut sum = Wrench::zeros();
+            for _ in 0..3 {
+                set.support(&grasp_solvers::random::unit_wrench(rng), &mut point);
+                sum += point.wrench / 3.0;
+            }
+            grasp.frame().to_grasp_units(&sum)
+        })
+        .collect()
+}

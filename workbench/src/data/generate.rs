@@ -1,9 +1,11 @@
-//! `graspbench generate`: seeded datasets of force-closure grasps and their query wrenches.
+//! `graspbench generate`: seeded datasets of grasps (force closure, or one of the families that
+//! are not) and their query wrenches.
 //!
 //! A dataset is generated from [`GeneratorSettings`] alone, which are stored in it, so the same
 //! settings always give the same bytes (`--regenerate FILE` checks it). Grasps come either from a
 //! random [`Family`] (an object surface, a contact-count range and friction ranges, drawn by
-//! `grasp_solvers::random::GraspSampler` until force closure) or from grasp files. For each grasp
+//! `grasp_solvers::random::GraspSampler` until force closure; the shapes `pressed-from-above`,
+//! `held-from-below` and `planar` keep every draw, force closure or not) or from grasp files. For each grasp
 //! the queries are, all as required resultant wrenches `w_res = −w_ext` in the grasp's units:
 //!
 //! * **directions** — uniform on the unit sphere of the grasp's scaled wrench space;
@@ -215,6 +217,15 @@ fn settings_from_args(a: &GenerateArgs) -> Result<GeneratorSettings, String> {
                 semi_axes: [s[0], s[1], s[2]],
             }
         }
+        ShapeArg::PressedFromAbove => Shape::PressedFromAbove {
+            radius: size(1, &[1.0])?[0],
+        },
+        ShapeArg::HeldFromBelow => Shape::HeldFromBelow {
+            radius: size(1, &[1.0])?[0],
+        },
+        ShapeArg::Planar => Shape::Planar {
+            radius: size(1, &[1.0])?[0],
+        },
     };
     Ok(GeneratorSettings {
         seed: a.seed,
