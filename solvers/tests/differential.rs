@@ -1,6 +1,7 @@
 //! Differential test on ill-conditioned grasps: every registered solver answers the same seeded
 //! queries of `grasp_solvers::stress` (clustered far from the origin, offset, planar, collinear,
-//! one box face, frictionless mixes, millimetres — force closure or not — × all four magnitudes),
+//! one box face, frictionless mixes, millimetres, pressed from above, held from below — force
+//! closure or not — × all four magnitudes),
 //! and their answers must be mutually consistent through their certificates alone:
 //!
 //! * every `infeasible` carries a certificate that the exact oracle re-checks
@@ -30,7 +31,7 @@ use grasp_solvers::{
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The seeded set: 7 families × 18 grasps × 4 wrenches × 4 magnitudes = 2,016 queries.
+/// The seeded set: 9 families × 18 grasps × 4 wrenches × 4 magnitudes = 2,592 queries.
 const SEED: u64 = 2026;
 const PER_FAMILY: usize = 18;
 const WRENCHES: usize = 4;

@@ -16,8 +16,7 @@ use grasp_solvers::hierarchy::{
 use grasp_solvers::random::{GraspSampler, wrench_directions};
 use grasp_solvers::{
     Contact, ForceDistributor, Grasp, Hierarchy, HierarchyMethod, HierarchyPrepared, Magnitude,
-    PreparedGrasp, Socp, SocpSettings, Solution, SolverError, Status, SupportOracle, Wrench,
-    verify,
+    PreparedGrasp, Socp, SocpSettings, Solution, SolverError, Status, Wrench, verify,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

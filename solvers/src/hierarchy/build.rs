@@ -14,7 +14,11 @@
 //! forces of σ = 1 come with them) rather than a single simplex:
 //! it holds the origin strictly inside exactly when the grasp is force closure (docs/method.md §2),
 //! its 64 facets are diagonal and well conditioned, and it respects the symmetry of symmetric grasps.
-//! A grasp that is not force closure is refused with the certificate of [`crate::closure`].
+//! A grasp that is not force closure is built around an interior point `c` of `W` instead
+//! (docs/method.md §7.8, [`Shape::Cone`]): a simplex of seven support points around their mean `c`,
+//! the origin inserted as a vertex, the hull grown in `x − c`, and each facet's normal turned into
+//! the query's form (`u_F = a_F/b_F`, or the direction of a facet through the origin). A set
+//! without interior has no polytope ([`Shape::Engine`]): every query goes to the engine.
 //!
 //! `e_F` is a certified bound for every ray through F: for `d ∈ cone(F)` the facet's weights give
 //! `σ_up = u_Fᵀd` with feasible forces, and `u_F / h_W(u_F)` certifies `σ_lo = u_Fᵀd / h_W(u_F)`, so

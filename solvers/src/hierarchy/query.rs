@@ -16,6 +16,11 @@
 //! non-negative; while one is negative, the query moves across the ridge opposite that vertex
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
+//!
+//! For a grasp that is not force closure ([`Shape::Cone`](super::Shape::Cone), docs/method.md
+//! §7.8) the facets through the origin are leaves with the normal `CONE_SCALE · a_F/‖a_F‖`: the walk
+//! reaches one exactly when `d` is outside (or on the boundary of) the polytope's cone, and the
+//! location says so ([`Location::outside`]) instead of giving weights.
 
 use crate::model::{ScaledWrench, Wrench};
 
@@ -234,6 +239,10 @@ impl Hierarchy {
         locator: Locator,
         start: Option<u32>,
     ) -> Option<Location> {
+        if self.leaf_count() == 0 {
+            // No polytope ([`Shape::Engine`](super::Shape::Engine)): nothing to locate.
+            return None;
+        }
         let (leaf, visited) = self.first_guess(d, locator, start);
         self.finish_location(d, leaf, visited, locator == Locator::Scan)
     }
@@ -271,6 +280,9 @@ impl Hierarchy {
         mut visited: u32,
         scanned: bool,
     ) -> Option<Location> {
+        if leaf as usize >= self.leaf_count() {
+            return None;
+        }
         let mut steps = 0;
         if let Some((leaf, weights)) = self.settle(d, leaf, &mut steps) {
             return Some(Location {
