@@ -531,7 +531,24 @@ pub fn build_observed(
             hull.facets().iter().map(|f| f.normal).collect(),
             vec![false; hull.facets().len()],
         ),
-        Some(c) => (Shape::Cone, c.points, normals, cone),
+        Some(c) => {
+            // A leaf whose vertex matrix is singular in the original coordinates (its plane
+            // within rounding of the origin) holds no weights: it is treated as a facet through
+            // the origin, whose location is answered by its certificate or the engine.
+            let mut cone = cone;
+            let mut normals = normals;
+            for (id, f) in hull.facets().iter().enumerate() {
+                if f.is_live()
+                    && !cone[id]
+                    && super::structure::vertex_inverse(&c.points, &f.vertices).is_none()
+                {
+                    cone[id] = true;
+                    let n = dot(&normals[id], &normals[id]).sqrt();
+                    normals[id] = normals[id].map(|x| CONE_SCALE * x / n);
+                }
+            }
+            (Shape::Cone, c.points, normals, cone)
+        }
     };
     let report = BuildReport {
         shape,
