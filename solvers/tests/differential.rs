@@ -1,6 +1,7 @@
 //! Differential test on ill-conditioned grasps: every registered solver answers the same seeded
 //! queries of `grasp_solvers::stress` (clustered far from the origin, offset, planar, collinear,
-//! one box face, frictionless mixes, millimetres — force closure or not — × all four magnitudes),
+//! one box face, frictionless mixes, millimetres, pressed from above, held from below — force
+//! closure or not — × all four magnitudes),
 //! and their answers must be mutually consistent through their certificates alone:
 //!
 //! * every `infeasible` carries a certificate that the exact oracle re-checks
@@ -24,13 +25,13 @@ use std::collections::BTreeMap;
 use grasp_solvers::stress::{self, Family, StressCase};
 use grasp_solvers::{
     CommonSettings, DualBound, HierarchySettings, LpSettings, Magnitude, PreparedGrasp,
-    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverError, SolverKind, Status,
-    Verification, Wrench, WrenchSet, verify,
+    RayShootingSettings, SocpSettings, Solution, SolverChoice, SolverKind, Status, Verification,
+    Wrench, WrenchSet, verify,
 };
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// The seeded set: 7 families × 18 grasps × 4 wrenches × 4 magnitudes = 2,016 queries.
+/// The seeded set: 9 families × 18 grasps × 4 wrenches × 4 magnitudes = 2,592 queries.
 const SEED: u64 = 2026;
 const PER_FAMILY: usize = 18;
 const WRENCHES: usize = 4;
@@ -102,8 +103,8 @@ fn promise(kind: SolverKind) -> Promise {
             feasible_forces: false,
         },
         // Both bounds certified within the tolerance (refined from the located facet), forces
-        // feasible up to rounding; built at ε = 0.5 to keep 500 builds cheap. It refuses grasps
-        // that are not force closure (see `solvers_for`).
+        // feasible up to rounding; built at ε = 0.5 to keep 500 builds cheap, for every grasp
+        // (force closure, a cone, or no interior and the engine).
         SolverKind::Hierarchy => Promise {
             settings: CommonSettings {
                 epsilon: Some(0.5),
@@ -203,18 +204,9 @@ fn solvers_for(
             let choice = SolverChoice::new(kind, &promise(kind).settings)
                 .unwrap_or_else(|e| panic!("{kind}: {e}"));
             assert_eq!(choice.kind(), kind);
+            // Every method takes every grasp, force closure or not (no exception list).
             match choice.prepare(grasp, magnitude) {
                 Ok(prepared) => Some((kind, prepared)),
-                // The hierarchy needs force closure; it may refuse only grasps the closure test
-                // says are not.
-                Err(SolverError::NotForceClosure { .. }) if kind == SolverKind::Hierarchy => {
-                    let closure = grasp_solvers::closure::force_closure(grasp).unwrap();
-                    assert!(
-                        !closure.force_closure,
-                        "{kind} refused a force-closure grasp"
-                    );
-                    None
-                }
                 Err(e) => panic!("{kind}: {e}"),
             }
         })

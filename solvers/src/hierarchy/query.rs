@@ -16,6 +16,11 @@
 //! non-negative; while one is negative, the query moves across the ridge opposite that vertex
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
+//!
+//! For a grasp that is not force closure ([`Shape::Cone`](super::Shape::Cone), docs/method.md
+//! §7.8) the facets through the origin are leaves with the normal `CONE_SCALE · a_F/‖a_F‖`: the walk
+//! reaches one exactly when `d` is outside (or on the boundary of) the polytope's cone, and the
+//! location says so ([`Location::outside`]) instead of giving weights.
 
 use crate::model::{ScaledWrench, Wrench};
 
@@ -60,6 +65,10 @@ pub struct Location {
     pub plateau_steps: u32,
     /// Whether the locator fell back to a scan.
     pub scanned: bool,
+    /// The leaf is a facet through the origin with `a_Fᵀd > 0` (or the plateau walk reached one):
+    /// `d` is outside the polytope's cone ([`Shape::Cone`](super::Shape::Cone)), `weights` are
+    /// zero.
+    pub outside: bool,
 }
 
 /// A certified answer, in scaled coordinates; the forces are in the [`QueryWorkspace`].
@@ -128,6 +137,10 @@ impl Hierarchy {
     /// leaf's cone holds `d`; `None` after [`PLATEAU_STEPS`].
     fn settle(&self, d: &ScaledWrench, mut leaf: u32, steps: &mut u32) -> Option<(u32, [f64; 6])> {
         loop {
+            if self.is_cone_leaf(leaf) {
+                // Outside the polytope's cone (or on its boundary): no weights.
+                return Some((leaf, [0.0; 6]));
+            }
             let w = self.weights(leaf, d);
             let scale: f64 = w.iter().map(|x| x.abs()).sum();
             let (j, min) = w
@@ -226,6 +239,10 @@ impl Hierarchy {
         locator: Locator,
         start: Option<u32>,
     ) -> Option<Location> {
+        if self.leaf_count() == 0 {
+            // No polytope ([`Shape::Engine`](super::Shape::Engine)): nothing to locate.
+            return None;
+        }
         let (leaf, visited) = self.first_guess(d, locator, start);
         self.finish_location(d, leaf, visited, locator == Locator::Scan)
     }
@@ -263,6 +280,9 @@ impl Hierarchy {
         mut visited: u32,
         scanned: bool,
     ) -> Option<Location> {
+        if leaf as usize >= self.leaf_count() {
+            return None;
+        }
         let mut steps = 0;
         if let Some((leaf, weights)) = self.settle(d, leaf, &mut steps) {
             return Some(Location {
@@ -271,6 +291,7 @@ impl Hierarchy {
                 visited: visited + steps,
                 plateau_steps: steps,
                 scanned,
+                outside: self.is_cone_leaf(leaf),
             });
         }
         let leaf = self.scan_leaves(d);
@@ -283,6 +304,7 @@ impl Hierarchy {
             visited: visited + steps + more,
             plateau_steps: steps + more,
             scanned: true,
+            outside: self.is_cone_leaf(leaf),
         })
     }
 
@@ -303,6 +325,9 @@ impl Hierarchy {
         location: &Location,
         ws: &mut QueryWorkspace,
     ) -> Option<Certified> {
+        if location.outside {
+            return None;
+        }
         let set = &self.set;
         let m = set.contact_count();
         let vertices = &self.leaf_vertices[location.leaf as usize];
