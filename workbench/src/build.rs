@@ -2,10 +2,12 @@
 //! with a summary of the build and of loading the file back (what a controller's start-up costs).
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::{BufWriter, IsTerminal, Write};
 use std::time::Instant;
 
-use grasp_solvers::hierarchy::{BuildReport, build};
+use grasp_solvers::hierarchy::{BuildReport, build_observed};
+use grasp_solvers::hull::Hull;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use grasp_solvers::{Grasp, Hierarchy, HierarchySettings};
 use serde::Serialize;
 
@@ -23,6 +25,42 @@ struct Summary<'a> {
     report: &'a BuildReport,
 }
 
+/// The build's progress on stderr when it is a terminal (as `sweep`'s): the share of the budget
+/// nearest to stopping the build, in per mille. A build can stop earlier, at its target ε, which
+/// no bar can foresee.
+fn progress_bar(settings: &HierarchySettings) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(
+        Some(1000),
+        if std::io::stderr().is_terminal() {
+            ProgressDrawTarget::stderr()
+        } else {
+            ProgressDrawTarget::hidden()
+        },
+    );
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {percent}% of a budget  {msg}")
+            .expect("a valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_message(format!(
+        "budgets {} facets, {:.0} MiB, {} s",
+        settings.max_facets,
+        settings.max_memory_bytes as f64 / (1024.0 * 1024.0),
+        settings.max_build_seconds
+    ));
+    bar
+}
+
+/// Per mille of the budget (facets, memory of the hull, time) nearest to stopping the build.
+fn budget_used(settings: &HierarchySettings, hull: &Hull, started: Instant) -> u64 {
+    let shares = [
+        hull.live_count() as f64 / settings.max_facets as f64,
+        hull.memory_bytes() as f64 / settings.max_memory_bytes as f64,
+        started.elapsed().as_secs_f64() / settings.max_build_seconds,
+    ];
+    (shares.into_iter().fold(0.0, f64::max).min(1.0) * 1000.0) as u64
+}
+
 pub fn run(args: &BuildArgs) -> Result<(), String> {
     let grasp = Grasp::load(&args.grasp).map_err(|e| e.to_string())?;
     let mut settings = HierarchySettings {
@@ -30,16 +68,25 @@ pub fn run(args: &BuildArgs) -> Result<(), String> {
         ..Default::default()
     };
     settings.epsilon = args.epsilon;
-    if let Some(n) = args.max_facets {
-        settings.max_facets = n;
-    }
-    if let Some(mib) = args.max_memory_mib {
-        settings.max_memory_bytes = (mib * 1024.0 * 1024.0) as usize;
-    }
-    if let Some(s) = args.max_seconds {
-        settings.max_build_seconds = s;
-    }
-    let hierarchy = build(&grasp, args.magnitude, &settings).map_err(|e| e.to_string())?;
+    settings.max_facets = args.max_facets;
+    settings.max_memory_bytes = (args.max_memory_mib * 1024.0 * 1024.0) as usize;
+    settings.max_build_seconds = args.max_seconds;
+    let bar = progress_bar(&settings);
+    let started = Instant::now();
+    let mut insertions = 0usize;
+    let hierarchy = build_observed(&grasp, args.magnitude, &settings, &mut |hull| {
+        insertions += 1;
+        if insertions % 64 == 1 {
+            bar.set_position(budget_used(&settings, hull, started));
+            bar.set_message(format!(
+                "{} facets, {} points",
+                hull.live_count(),
+                hull.points().len()
+            ));
+        }
+    });
+    bar.finish_and_clear();
+    let hierarchy = hierarchy.map_err(|e| e.to_string())?;
     hierarchy.save(&args.out).map_err(|e| e.to_string())?;
     // Read it back as a controller would, timing it; this also proves the file is sound.
     let start = Instant::now();

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use grasp_solvers::{Magnitude, SolverKind, Wrench};
+use grasp_solvers::{HierarchySettings, Magnitude, SolverKind, Wrench};
 
 /// Minimum contact forces for multifingered grasps: solve one wrench, or benchmark methods.
 #[derive(Debug, Parser)]
@@ -35,7 +35,35 @@ pub enum Command {
     /// Run the sweeps behind every figure and table, then draw and summarize them.
     Reproduce(ReproduceArgs),
     /// Build the polytope hierarchy of one grasp and magnitude offline and save it.
+    #[command(after_help = BUILD_HELP)]
     Build(BuildArgs),
+    /// What a saved hierarchy (`build --out FILE`) was built for: grasp, magnitude, ε, budgets.
+    Inspect(InspectArgs),
+}
+
+/// Bytes per MiB.
+const MIB: f64 = 1024.0 * 1024.0;
+
+/// The build's stopping rules, after `build --help`'s flags.
+const BUILD_HELP: &str = "The build inserts support points until the first of four limits: every \
+live facet's certified gap is at most ε (--epsilon), or a budget is met: live facets \
+(--max-facets), memory of the finished structure (--max-memory-mib) or time (--max-seconds). \
+The summary names the limit that stopped it; `graspbench inspect FILE` shows it again later.";
+
+#[derive(Debug, Args)]
+pub struct InspectArgs {
+    /// Hierarchy file written by `graspbench build`.
+    #[arg(value_name = "FILE.gfh")]
+    pub file: PathBuf,
+    /// Also check it against this grasp file under --magnitude, saying which of the two differs.
+    #[arg(long, value_name = "FILE")]
+    pub grasp: Option<PathBuf>,
+    /// Magnitude of the check against --grasp (default: the file's).
+    #[arg(long, value_parser = magnitude_parser(), requires = "grasp")]
+    pub magnitude: Option<Magnitude>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
 }
 
 /// Output format.
@@ -56,10 +84,10 @@ pub struct SolveArgs {
     #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true, value_parser = parse_wrench)]
     pub wrench: Wrench,
     /// Overall force magnitude σ to minimize.
-    #[arg(long, default_value = "normal-sum", value_parser = parse_magnitude)]
+    #[arg(long, default_value = "normal-sum", value_parser = magnitude_parser())]
     pub magnitude: Magnitude,
     /// Solver to use.
-    #[arg(long, default_value = "socp", value_parser = parse_solver)]
+    #[arg(long, default_value = "socp", value_parser = solver_parser())]
     pub solver: SolverKind,
     #[command(flatten)]
     pub settings: SolverFlags,
@@ -78,22 +106,25 @@ pub struct BuildArgs {
     #[arg(long, value_name = "FILE")]
     pub grasp: PathBuf,
     /// Overall force magnitude σ.
-    #[arg(long, default_value = "normal-sum", value_parser = parse_magnitude)]
+    #[arg(long, default_value = "normal-sum", value_parser = magnitude_parser())]
     pub magnitude: Magnitude,
-    /// Target worst certified facet gap.
+    /// Target worst certified facet gap [default: 0.1 under the sum magnitudes, 0.25 under the
+    /// max magnitudes].
     #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = parse_positive)]
     pub epsilon: Option<f64>,
     /// Budget: live facets.
-    #[arg(long, value_name = "N")]
-    pub max_facets: Option<usize>,
+    #[arg(long, value_name = "N", default_value_t = HierarchySettings::default().max_facets)]
+    pub max_facets: usize,
     /// Budget: memory the finished structure retains, MiB (its facet tables; the build's
     /// transient heap peak is higher: measured at 2.1–3.0× the budget, `cargo run --release -p
     /// grasp-solvers --example build_memory`).
-    #[arg(long, value_name = "MIB", value_parser = parse_positive)]
-    pub max_memory_mib: Option<f64>,
+    #[arg(long, value_name = "MIB", value_parser = parse_positive,
+          default_value_t = HierarchySettings::default().max_memory_bytes as f64 / MIB)]
+    pub max_memory_mib: f64,
     /// Budget: build time, seconds.
-    #[arg(long, value_name = "S", value_parser = parse_positive)]
-    pub max_seconds: Option<f64>,
+    #[arg(long, value_name = "S", value_parser = parse_positive,
+          default_value_t = HierarchySettings::default().max_build_seconds)]
+    pub max_seconds: f64,
     /// Where to write the hierarchy.
     #[arg(long, value_name = "FILE")]
     pub out: PathBuf,
@@ -170,10 +201,10 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 100)]
     pub wrenches: usize,
     /// Overall force magnitude σ.
-    #[arg(long, default_value = "normal-sum", value_parser = parse_magnitude)]
+    #[arg(long, default_value = "normal-sum", value_parser = magnitude_parser())]
     pub magnitude: Magnitude,
     /// Comma-separated solvers; ratios are against the first.
-    #[arg(long, default_value = "socp", value_delimiter = ',', value_parser = parse_solver)]
+    #[arg(long, default_value = "socp", value_delimiter = ',', value_parser = solver_parser())]
     pub solvers: Vec<SolverKind>,
     #[command(flatten)]
     pub settings: SolverFlags,
@@ -303,9 +334,13 @@ pub struct SweepArgs {
     /// Worker threads (default: every core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
-    /// Continue an interrupted sweep in its results folder.
-    #[arg(long)]
+    /// Continue an interrupted sweep in its results folder (its finished tasks are kept).
+    #[arg(long, conflicts_with = "force")]
     pub resume: bool,
+    /// Start over in a results folder that already holds a sweep: its results (the store's
+    /// files, provenance and report) are deleted first.
+    #[arg(long)]
+    pub force: bool,
     /// Run only the I-th of N disjoint parts (1 ≤ I ≤ N), for a job array.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
@@ -364,10 +399,10 @@ pub struct DrawArgs {
     #[arg(long, value_name = "FX,FY,FZ,TX,TY,TZ", allow_hyphen_values = true, value_parser = parse_wrench)]
     pub wrench: Option<Wrench>,
     /// Overall force magnitude σ to minimize.
-    #[arg(long, default_value = "normal-sum", value_parser = parse_magnitude)]
+    #[arg(long, default_value = "normal-sum", value_parser = magnitude_parser())]
     pub magnitude: Magnitude,
     /// Solver that computes the forces.
-    #[arg(long, default_value = "socp", value_parser = parse_solver)]
+    #[arg(long, default_value = "socp", value_parser = solver_parser())]
     pub solver: SolverKind,
     #[command(flatten)]
     pub settings: SolverFlags,
@@ -388,6 +423,12 @@ pub struct ReproduceArgs {
     /// Worker threads of the sweeps (default: every core).
     #[arg(long, value_name = "N")]
     pub threads: Option<usize>,
+    /// Replace the previous run's results folder of this sweep (figures are always redrawn).
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
+    /// Continue the previous run's interrupted sweep, then redraw and summarize everything.
+    #[arg(long)]
+    pub resume: bool,
     /// A folder of `bench --format json` summaries (the dedicated hierarchy benchmark, for
     /// example results/2026-12-13-hierarchy/out) whose medians the README quotes beside the
     /// sweep's (default: none).
@@ -466,12 +507,65 @@ fn parse_positive(s: &str) -> Result<f64, String> {
     }
 }
 
-fn parse_magnitude(s: &str) -> Result<Magnitude, String> {
-    s.parse()
+/// A value parsed by its type's `FromStr` (whose message, listing the expected names, the user
+/// sees) that also tells clap the possible values, so that `--help` lists them.
+#[derive(Clone)]
+pub struct Named<T> {
+    names: fn() -> Vec<&'static str>,
+    parse: fn(&str) -> Result<T, String>,
 }
 
-fn parse_solver(s: &str) -> Result<SolverKind, String> {
-    s.parse()
+impl<T: Clone + Send + Sync + 'static> clap::builder::TypedValueParser for Named<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        let arg = arg.map_or_else(|| "...".to_string(), ToString::to_string);
+        let Some(text) = value.to_str() else {
+            return Err(clap::Error::raw(
+                clap::error::ErrorKind::InvalidUtf8,
+                format!("invalid value for '{arg}': not UTF-8\n"),
+            )
+            .with_cmd(cmd));
+        };
+        (self.parse)(text).map_err(|e| {
+            clap::Error::raw(
+                clap::error::ErrorKind::ValueValidation,
+                format!("invalid value '{text}' for '{arg}': {e}\n"),
+            )
+            .with_cmd(cmd)
+        })
+    }
+
+    fn possible_values(
+        &self,
+    ) -> Option<Box<dyn Iterator<Item = clap::builder::PossibleValue> + '_>> {
+        Some(Box::new(
+            (self.names)()
+                .into_iter()
+                .map(clap::builder::PossibleValue::new),
+        ))
+    }
+}
+
+/// `--magnitude`: one of [`Magnitude::ALL`], listed in `--help`.
+pub fn magnitude_parser() -> Named<Magnitude> {
+    Named {
+        names: || Magnitude::ALL.iter().map(|m| m.name()).collect(),
+        parse: str::parse,
+    }
+}
+
+/// `--solver` / `--solvers`: one of [`SolverKind::ALL`], listed in `--help`.
+pub fn solver_parser() -> Named<SolverKind> {
+    Named {
+        names: || SolverKind::ALL.iter().map(|k| k.name()).collect(),
+        parse: str::parse,
+    }
 }
 
 /// clap's errors are several lines (usage, hints); the user gets the first, which names the flag.

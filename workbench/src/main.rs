@@ -7,7 +7,7 @@
 //! Folders by concern: [`data`] (datasets and their generator: `generate`), [`sweep`] (the
 //! configuration, the run, traces, the reference and `merge`), [`results`] (a results folder's
 //! typed records, its one reader [`results::Results`], the store and provenance), [`plot`]
-//! (figures). The other commands sit at the top: `solve`, `build`, `bench`, `report`, `draw` and
+//! (figures). The other commands sit at the top: `solve`, `build`, `inspect`, `bench`, `report`, `draw` and
 //! `reproduce` (every sweep, table and figure behind the paper's claims).
 
 mod bench;
@@ -15,6 +15,7 @@ mod build;
 mod cli;
 mod data;
 mod draw;
+mod inspect;
 mod plot;
 mod report;
 mod reproduce;
@@ -37,10 +38,26 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
+/// The exit code when stdout (or stderr) is a closed pipe (`graspbench solve … | head`): the
+/// program ends at once and quietly, with the code a shell reports for a program killed by
+/// `SIGPIPE` (128 + 13), as `yes | head` does. A script under `set -o pipefail` therefore sees
+/// that the output was cut short; a plain pipeline ignores it.
+pub const CLOSED_PIPE_EXIT: i32 = 141;
+
+/// Whether a panic message is the standard library's "failed printing to stdout: Broken pipe":
+/// how `println!` reports a reader that went away (Rust ignores `SIGPIPE`, so the write fails
+/// with `EPIPE` instead of killing the process, and this crate forbids the `unsafe` call that
+/// would restore the signal).
+fn is_closed_pipe(message: &str) -> bool {
+    message.starts_with("failed printing to std")
+        && (message.contains("Broken pipe") || message.contains("os error 32"))
+}
+
 /// A panic is a defect, but the user still gets one line, whatever `RUST_BACKTRACE` says: the
 /// message (escaped onto one line) and where it happened, then the default exit code 101 of a
 /// panicking main thread (a panic on a worker thread reaches main through rayon and ends the
-/// same way).
+/// same way). The one exception is a closed pipe on stdout or stderr, which is no defect: every
+/// command, on any thread, then ends quietly with [`CLOSED_PIPE_EXIT`].
 fn install_panic_hook() {
     std::panic::set_hook(Box::new(|info| {
         let payload = info.payload();
@@ -49,6 +66,9 @@ fn install_panic_hook() {
             .map(|s| (*s).to_string())
             .or_else(|| payload.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown panic".into());
+        if is_closed_pipe(&message) {
+            std::process::exit(CLOSED_PIPE_EXIT);
+        }
         let location = info
             .location()
             .map(|l| format!(" at {}:{}", l.file(), l.line()))
@@ -81,6 +101,7 @@ fn main() -> ExitCode {
         cli::Command::Draw(a) => draw::run(&a),
         cli::Command::Reproduce(a) => reproduce::run(&a),
         cli::Command::Build(a) => build::run(&a),
+        cli::Command::Inspect(a) => inspect::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -75,8 +75,9 @@ impl Layout {
     }
 }
 
-/// Removes a previous run's results folder (only a results folder of the same sweep).
-fn clear_previous(dir: &Path, sweep_name: &str) -> Result<(), String> {
+/// A previous run's results folder: an error unless `--force` (the folder is removed, only a
+/// results folder of the same sweep) or `--resume` (it is kept for the sweep to continue).
+fn clear_previous(dir: &Path, sweep_name: &str, a: &ReproduceArgs) -> Result<(), String> {
     if !dir.exists() {
         return Ok(());
     }
@@ -86,6 +87,16 @@ fn clear_previous(dir: &Path, sweep_name: &str) -> Result<(), String> {
     if !same && !empty {
         return Err(format!(
             "--out: {} exists and is not a results folder of '{sweep_name}': move it or choose another --out",
+            dir.display()
+        ));
+    }
+    if empty || a.resume {
+        return Ok(());
+    }
+    if !a.force {
+        return Err(format!(
+            "{} already holds a run of '{sweep_name}': pass --force to replace it, or --resume \
+             to continue it",
             dir.display()
         ));
     }
@@ -103,12 +114,13 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     }
     let plan = crate::config::load(&config)?;
     let layout = Layout::new(a, &plan.name);
-    clear_previous(&layout.results, &plan.name)?;
+    clear_previous(&layout.results, &plan.name, a)?;
     crate::sweep::run(&SweepArgs {
         config: layout.config.clone(),
         out: Some(layout.results.clone()),
         threads: a.threads,
-        resume: false,
+        resume: a.resume && layout.results.join(store::PLAN).exists(),
+        force: false,
         shard: None,
         stop_after: None,
         hold_lock_until: None,

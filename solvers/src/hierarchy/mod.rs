@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 pub use build::{build, build_observed};
 pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, solve_batch};
 pub use query::{Certified, Location, QueryWorkspace};
-pub use store::StoreError;
+pub use store::{BuiltFor, HierarchyInfo, Mismatch, StoreError};
 pub use structure::Hierarchy;
 pub(crate) use structure::{StoredLeaf, Tables};
 

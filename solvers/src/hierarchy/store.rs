@@ -5,7 +5,9 @@
 //!
 //! ```text
 //!     magic "GRSPHIER" (8 bytes) · format version u32 · fingerprint u64 · payload length u64
-//!     payload: settings and build report (JSON, length-prefixed), contact count, then the tables
+//!     payload: what it was built for (grasp name, contact count, magnitude, the grasp's
+//!              fingerprints in order and in any order), settings and build report (JSON, each
+//!              length-prefixed), contact count, then the tables
 //!              — points, vertex forces, every facet's normal and deletion, the insertions'
 //!              children, the roots, the leaves (facet, neighbours, vertices, gap)
 //!     CRC-32 of everything before it (u32)
@@ -14,10 +16,15 @@
 //! Reading checks, in order, each failure a one-line [`StoreError`] naming the problem: the file is
 //! long enough and starts with the magic (else it is not a hierarchy file), the version is this
 //! one, the checksum matches (truncation and corruption), the fingerprint is the given grasp's and
-//! magnitude's (a file built for another grasp is refused, never answered from), and the tables are
+//! magnitude's (a file built for another grasp is refused, never answered from, and the refusal
+//! says from the stored [`BuiltFor`] which differs: the magnitude, the grasp, or only the order of
+//! the same contacts — which matters, the tables' forces follow it), and the tables are
 //! consistent (indices in range, every leaf's vertex matrix invertible). The vertex inverses and
 //! seed facets are recomputed on loading rather than stored. Even a file that passes all this is
 //! not trusted further: every answer is certified at query time.
+//!
+//! [`Hierarchy::inspect`] reads the header and the three records (built for, settings, report)
+//! without the grasp: what `graspbench inspect FILE` prints.
 //!
 //! The CRC is no defence against an edit: anyone can recompute it. So the loader is safe without
 //! it: the stored settings pass [`HierarchySettings::validate`] (the command line's ranges)
@@ -35,7 +42,7 @@ use crate::oracle::{SupportOracle, WrenchSet};
 pub const MAGIC: [u8; 8] = *b"GRSPHIER";
 
 /// The format version this code writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 const HEADER: usize = 8 + 4 + 8 + 8;
 
@@ -77,10 +84,10 @@ pub enum StoreError {
         /// The checksum stored.
         expected: u32,
     },
-    /// The file was built for another grasp or magnitude.
+    /// The file was built for another grasp or magnitude; `reason` says which differs.
     #[error(
-        "hierarchy file was built for another grasp or magnitude (fingerprint {file:016x}, this \
-         grasp under {magnitude} has {grasp:016x})"
+        "hierarchy file was built for another grasp or magnitude: {reason} (fingerprint \
+         {file:016x}, this grasp under {magnitude} has {grasp:016x})"
     )]
     Mismatch {
         /// The file's fingerprint.
@@ -89,10 +96,174 @@ pub enum StoreError {
         grasp: u64,
         /// The magnitude given.
         magnitude: Magnitude,
+        /// Which of grasp and magnitude differs.
+        reason: Mismatch,
     },
     /// The checksum matches but the content is inconsistent.
     #[error("hierarchy file is inconsistent: {0}")]
     Corrupt(String),
+}
+
+/// Which of grasp and magnitude a hierarchy file was built for differs from the ones given.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Mismatch {
+    /// The same grasp (contact for contact), another magnitude.
+    #[error("it was built for this grasp under {built}, not {given}")]
+    Magnitude {
+        /// The file's magnitude.
+        built: Magnitude,
+        /// The magnitude given.
+        given: Magnitude,
+    },
+    /// The same contacts listed in another order. A hierarchy's tables hold per-contact forces in
+    /// the grasp's order, so the order matters.
+    #[error(
+        "it was built for the same contacts in another order{magnitude}, and a hierarchy's forces \
+         follow the contacts' order: list them as at the build, or build again"
+    )]
+    ContactOrder {
+        /// `" and under <magnitude>"` when the magnitude differs too, else empty.
+        magnitude: String,
+    },
+    /// Another grasp (its contacts differ).
+    #[error("it was built for another grasp ({built}){magnitude}")]
+    Grasp {
+        /// The file's grasp: its name and contact count.
+        built: String,
+        /// `" under <magnitude>"` when the magnitude differs too, else empty.
+        magnitude: String,
+    },
+    /// Grasp and magnitude agree but the fingerprint does not (an edited file).
+    #[error("its fingerprint does not match what it records")]
+    Fingerprint,
+}
+
+/// What a hierarchy file was built for, stored in the file so that it can be read without the
+/// grasp ([`Hierarchy::inspect`]) and a mismatch can say which of grasp and magnitude differs.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BuiltFor {
+    /// The grasp's name (from its file), if it had one.
+    pub grasp: Option<String>,
+    /// Its contact count.
+    pub contacts: usize,
+    /// The magnitude σ.
+    pub magnitude: Magnitude,
+    /// [`grasp_fingerprint`] of the grasp: its contacts bit for bit, in order.
+    pub grasp_fingerprint: u64,
+    /// [`contact_set_fingerprint`] of the grasp: its contacts bit for bit, in any order.
+    pub contact_set_fingerprint: u64,
+}
+
+impl BuiltFor {
+    /// What `grasp` under `magnitude` records.
+    pub fn new(grasp: &Grasp, magnitude: Magnitude) -> BuiltFor {
+        BuiltFor {
+            grasp: grasp.name.clone(),
+            contacts: grasp.len(),
+            magnitude,
+            grasp_fingerprint: grasp_fingerprint(grasp),
+            contact_set_fingerprint: contact_set_fingerprint(grasp),
+        }
+    }
+
+    /// Which of grasp and magnitude differs between this file's and `grasp` under `magnitude`
+    /// (`None` when neither does).
+    pub fn mismatch(&self, grasp: &Grasp, magnitude: Magnitude) -> Option<Mismatch> {
+        let same_grasp = grasp_fingerprint(grasp) == self.grasp_fingerprint;
+        let same_magnitude = magnitude == self.magnitude;
+        let also = |word: &str| {
+            if same_magnitude {
+                String::new()
+            } else {
+                format!(" {word} {}", self.magnitude)
+            }
+        };
+        match (same_grasp, same_magnitude) {
+            (true, true) => None,
+            (true, false) => Some(Mismatch::Magnitude {
+                built: self.magnitude,
+                given: magnitude,
+            }),
+            (false, _) if contact_set_fingerprint(grasp) == self.contact_set_fingerprint => {
+                Some(Mismatch::ContactOrder {
+                    magnitude: also("and under"),
+                })
+            }
+            (false, _) => Some(Mismatch::Grasp {
+                built: format!(
+                    "'{}', {} contacts; this one{} has {}",
+                    self.grasp.as_deref().unwrap_or("unnamed"),
+                    self.contacts,
+                    grasp
+                        .name
+                        .as_deref()
+                        .map_or(String::new(), |n| format!(", '{n}',")),
+                    grasp.len()
+                ),
+                magnitude: also("under"),
+            }),
+        }
+    }
+}
+
+/// One contact's definition as 64-bit words (position, normal, tangent, μ, μ_s), the words the
+/// wrench set's fingerprint hashes too.
+fn contact_words(c: &crate::model::Contact) -> [u64; 11] {
+    let (p, n, o) = (c.position(), c.normal(), c.tangent());
+    [
+        p.x,
+        p.y,
+        p.z,
+        n.x,
+        n.y,
+        n.z,
+        o.x,
+        o.y,
+        o.z,
+        c.mu(),
+        c.mu_spin(),
+    ]
+    .map(f64::to_bits)
+}
+
+/// FNV-1a of the grasp's contacts in order (no magnitude): equal for the same grasp file.
+pub fn grasp_fingerprint(grasp: &Grasp) -> u64 {
+    crate::oracle::fnv1a(
+        std::iter::once(grasp.len() as u64)
+            .chain(grasp.contacts().iter().flat_map(contact_words)),
+    )
+}
+
+/// FNV-1a of the grasp's contacts in any order: each contact hashed alone, the hashes sorted.
+pub fn contact_set_fingerprint(grasp: &Grasp) -> u64 {
+    let mut each: Vec<u64> = grasp
+        .contacts()
+        .iter()
+        .map(|c| crate::oracle::fnv1a(contact_words(c)))
+        .collect();
+    each.sort_unstable();
+    crate::oracle::fnv1a(std::iter::once(grasp.len() as u64).chain(each))
+}
+
+/// A hierarchy file's header and build record, read without its grasp
+/// ([`Hierarchy::inspect_bytes`]): what it was built for, with which settings, and what the
+/// build reached. The file's integrity (magic, version, length, checksum) is checked; its
+/// tables are not read.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HierarchyInfo {
+    /// The format version.
+    pub version: u32,
+    /// The fingerprint of the grasp and magnitude ([`SupportOracle::fingerprint`]).
+    pub fingerprint: u64,
+    /// What it was built for.
+    pub built_for: BuiltFor,
+    /// The build's settings (ε, budgets) and the query defaults.
+    pub settings: HierarchySettings,
+    /// What the build did (its trace is not stored).
+    pub report: BuildReport,
+    /// The file's size, bytes.
+    pub file_bytes: usize,
 }
 
 /// Appends little-endian numbers.
@@ -189,6 +360,9 @@ impl Hierarchy {
             ..self.report.clone()
         };
         let report = serde_json::to_vec(&report).expect("report serializes");
+        let built_for = serde_json::to_vec(&BuiltFor::new(self.set.grasp(), self.set.magnitude()))
+            .expect("the record serializes");
+        p.bytes(&built_for);
         p.bytes(&settings);
         p.bytes(&report);
         p.u64(self.set.contact_count() as u64);
@@ -247,12 +421,9 @@ impl Hierarchy {
         })
     }
 
-    /// Reads a saved hierarchy of `grasp` under `magnitude` (see the module docs for the checks).
-    pub fn from_bytes(
-        bytes: &[u8],
-        grasp: &Grasp,
-        magnitude: Magnitude,
-    ) -> Result<Hierarchy, StoreError> {
+    /// Checks a file's header, length and checksum, and reads its three records (what it was
+    /// built for, settings, report); returns them with a reader at the tables.
+    fn open(bytes: &[u8]) -> Result<(HierarchyInfo, Reader<'_>), StoreError> {
         if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
             return Err(StoreError::NotAHierarchy);
         }
@@ -301,19 +472,13 @@ impl Hierarchy {
                 expected: stored,
             });
         }
-        let set = WrenchSet::new(grasp, magnitude);
-        if fingerprint != set.fingerprint() {
-            return Err(StoreError::Mismatch {
-                file: fingerprint,
-                grasp: set.fingerprint(),
-                magnitude,
-            });
-        }
         let corrupt = |m: String| StoreError::Corrupt(m);
         let mut r = Reader {
             data: &body[HEADER..],
             at: 0,
         };
+        let built_for: BuiltFor = serde_json::from_slice(r.bytes()?)
+            .map_err(|e| corrupt(format!("built for: {}", one_line(&e.to_string()))))?;
         // The CRC guards against damage, not against an edit (anyone can recompute it): the
         // settings are checked against the command line's ranges before anything is allocated
         // from them, and the JSON's own words are escaped into one line.
@@ -324,6 +489,55 @@ impl Hierarchy {
             .map_err(|e| corrupt(format!("settings: {}", one_line(&e.to_string()))))?;
         let report: BuildReport = serde_json::from_slice(r.bytes()?)
             .map_err(|e| corrupt(format!("report: {}", one_line(&e.to_string()))))?;
+        let info = HierarchyInfo {
+            version,
+            fingerprint,
+            built_for,
+            settings,
+            report,
+            file_bytes: bytes.len(),
+        };
+        Ok((info, r))
+    }
+
+    /// What a saved hierarchy was built for, its settings and build report, without its grasp
+    /// (`graspbench inspect`). The header, length and checksum are checked, the tables are not.
+    pub fn inspect_bytes(bytes: &[u8]) -> Result<HierarchyInfo, StoreError> {
+        Hierarchy::open(bytes).map(|(info, _)| info)
+    }
+
+    /// [`Hierarchy::inspect_bytes`] of the file at `path`.
+    pub fn inspect(path: &Path) -> Result<HierarchyInfo, StoreError> {
+        let bytes = std::fs::read(path).map_err(|e| StoreError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Hierarchy::inspect_bytes(&bytes)
+    }
+
+    /// Reads a saved hierarchy of `grasp` under `magnitude` (see the module docs for the checks).
+    pub fn from_bytes(
+        bytes: &[u8],
+        grasp: &Grasp,
+        magnitude: Magnitude,
+    ) -> Result<Hierarchy, StoreError> {
+        let (info, mut r) = Hierarchy::open(bytes)?;
+        let set = WrenchSet::new(grasp, magnitude);
+        if info.fingerprint != set.fingerprint() {
+            return Err(StoreError::Mismatch {
+                file: info.fingerprint,
+                grasp: set.fingerprint(),
+                magnitude,
+                reason: info
+                    .built_for
+                    .mismatch(grasp, magnitude)
+                    .unwrap_or(Mismatch::Fingerprint),
+            });
+        }
+        let corrupt = |m: String| StoreError::Corrupt(m);
+        let HierarchyInfo {
+            settings, report, ..
+        } = info;
         let m = r.u64()? as usize;
         if m != set.contact_count() {
             return Err(corrupt(format!(

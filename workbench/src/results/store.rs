@@ -275,7 +275,8 @@ impl Store {
     ) -> Result<Store, String> {
         if dir.join(PLAN).exists() {
             return Err(format!(
-                "{} already holds a sweep: pass --resume to continue it, or choose another --out",
+                "{} already holds a sweep: pass --resume to continue it, --force to start it over \
+                 (deleting its results), or choose another --out",
                 dir.display()
             ));
         }

@@ -20,7 +20,7 @@
 
 use std::io::IsTerminal;
 use std::panic::AssertUnwindSafe;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -380,6 +380,24 @@ fn records(
     rows
 }
 
+/// `--force`: deletes what a sweep wrote in `dir` (the store's files, its provenance and status,
+/// the report) so that it starts over; other files, and the lock this run holds, stay.
+fn clear_sweep(dir: &Path) -> Result<(), String> {
+    let names = [store::CONFIG, store::PLAN, store::PROVENANCE, store::STATUS]
+        .into_iter()
+        .chain(store::FILES)
+        .chain(["report.md", "report.csv"]);
+    for name in names {
+        let path = dir.join(name);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(format!("--force: cannot delete {}: {e}", path.display())),
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: &SweepArgs) -> Result<(), String> {
     let plan = config::load(&args.config)?;
     let (out_dir, key): (PathBuf, &str) = match (&args.out, &plan.output) {
@@ -406,6 +424,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         while !release.exists() {
             std::thread::sleep(std::time::Duration::from_millis(10));
         }
+    }
+    if args.force {
+        clear_sweep(&out_dir)?;
     }
     let tasks: Vec<Task> = plan
         .tasks()
@@ -466,9 +487,21 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     );
     bar.set_style(
         ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:40}] {pos}/{len} rows  {per_sec}  ETA {eta}  {msg}",
+            "{elapsed_precise} [{bar:40}] {pos}/{len} rows  {rate} rows/s  ETA {eta}  {msg}",
         )
         .expect("a valid template")
+        // indicatif's `{per_sec}` reads "1.2345/s" with no unit: a plain rounded number instead.
+        .with_key(
+            "rate",
+            |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                let rate = state.per_sec();
+                let _ = if rate < 10.0 {
+                    write!(w, "{rate:.1}")
+                } else {
+                    write!(w, "{rate:.0}")
+                };
+            },
+        )
         .progress_chars("=> "),
     );
     let on = |n: usize| {
