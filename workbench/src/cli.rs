@@ -154,6 +154,49 @@ pub struct SolverFlags {
 }
 
 impl SolverFlags {
+    /// One line per flag given that none of `solvers` reads: `--generators` outside the
+    /// linearized LPs, `--epsilon` outside the hierarchy's build — and with a `saved` hierarchy
+    /// (`--hierarchy FILE`), whose ε is the file's. The flag is ignored, and the user told so.
+    pub fn unused(&self, solvers: &[SolverKind], saved: bool) -> Vec<String> {
+        let names = |kinds: &[SolverKind]| {
+            kinds
+                .iter()
+                .map(|k| k.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut out = Vec::new();
+        let lp = [SolverKind::LpInner, SolverKind::LpOuter];
+        if self.generators.is_some() && !solvers.iter().any(|k| lp.contains(k)) {
+            out.push(format!(
+                "--generators applies to lp-inner and lp-outer only, not to {}: ignored",
+                names(solvers)
+            ));
+        }
+        if self.epsilon.is_some() {
+            if !solvers.contains(&SolverKind::Hierarchy) {
+                out.push(format!(
+                    "--epsilon applies to the hierarchy's build only, not to {}: ignored",
+                    names(solvers)
+                ));
+            } else if saved {
+                out.push(
+                    "--epsilon sets the hierarchy's build, and --hierarchy FILE was built \
+                     already (its ε: graspbench inspect FILE): ignored"
+                        .to_string(),
+                );
+            }
+        }
+        out
+    }
+
+    /// Prints [`SolverFlags::unused`] on stderr, one `graspbench: warning:` line each.
+    pub fn warn_unused(&self, solvers: &[SolverKind], saved: bool) {
+        for line in self.unused(solvers, saved) {
+            eprintln!("graspbench: warning: {line}");
+        }
+    }
+
     pub fn common(&self) -> grasp_solvers::CommonSettings {
         grasp_solvers::CommonSettings {
             tolerance: self.tolerance,
@@ -276,9 +319,10 @@ pub struct GenerateArgs {
     /// Range of μ as LO,HI.
     #[arg(long, value_name = "LO,HI", default_value = "0.4,0.8", allow_hyphen_values = true, value_parser = parse_range)]
     pub mu: [f64; 2],
-    /// Range of μ_s as LO,HI (a length; 0,0 for hard fingers).
-    #[arg(long, value_name = "LO,HI", default_value = "0.01,0.05", allow_hyphen_values = true, value_parser = parse_range)]
-    pub mu_spin: [f64; 2],
+    /// Range of μ_s as LO,HI (a length; 0,0 for hard fingers) [default: 0.01·L,0.05·L, L the
+    /// object's largest --size, 1 by default].
+    #[arg(long, value_name = "LO,HI", allow_hyphen_values = true, value_parser = parse_range)]
+    pub mu_spin: Option<[f64; 2]>,
     /// Probability that a contact is a hard finger.
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub hard_fraction: f64,
@@ -309,9 +353,11 @@ pub struct GenerateArgs {
     /// Bound of the disturbance force (N).
     #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
     pub disturbance_force: f64,
-    /// Bound of the disturbance torque (N × grasp length unit).
-    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true)]
-    pub disturbance_torque: f64,
+    /// Bound of the disturbance torque (N × grasp length unit) [default: 0.05·L, L the object's
+    /// largest --size (1 by default), or with --grasp the largest grasp's size: its largest
+    /// contact distance from the contacts' centroid].
+    #[arg(long, allow_hyphen_values = true)]
+    pub disturbance_torque: Option<f64>,
     /// Trajectories (random walks of wrenches) per grasp.
     #[arg(long, default_value_t = 0)]
     pub trajectories: usize,

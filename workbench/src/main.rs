@@ -90,6 +90,13 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(e) => return cli::report_parse_error(e),
     };
+    // Flags the chosen solvers do not read: one warning line each, before the work.
+    match &args.command {
+        cli::Command::Solve(a) => a.settings.warn_unused(&[a.solver], a.hierarchy.is_some()),
+        cli::Command::Bench(a) => a.settings.warn_unused(&a.solvers, false),
+        cli::Command::Draw(a) if a.wrench.is_some() => a.settings.warn_unused(&[a.solver], false),
+        _ => {}
+    }
     let result = match args.command {
         cli::Command::Solve(a) => solve::run(&a),
         cli::Command::Bench(a) => bench::run(&a),

@@ -159,8 +159,64 @@ pub fn generate(
     })
 }
 
+/// `x` to 12 significant digits: a scaled default reads as written (0.0025, not
+/// 0.0025000000000000005) in the dataset's settings.
+fn round12(x: f64) -> f64 {
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+/// `--mu-spin`'s default per unit of the object's size (`--size`'s largest entry).
+pub const DEFAULT_MU_SPIN: [f64; 2] = [0.01, 0.05];
+
+/// `--disturbance-torque`'s default per unit of the object's (or grasp files') size, N.
+pub const DEFAULT_DISTURBANCE_TORQUE: f64 = 0.05;
+
+/// One warning line per grasp file that is not force closure: its queries then include
+/// wrenches no forces balance, answered `infeasible` with a certificate.
+fn warn_not_closure(files: &[String]) {
+    for (i, file) in files.iter().enumerate() {
+        let Ok(grasp) = grasp_solvers::Grasp::load(Path::new(file)) else {
+            continue;
+        };
+        match grasp_solvers::closure::force_closure(&grasp) {
+            Ok(t) if t.force_closure => {}
+            Ok(t) => eprintln!(
+                "graspbench: warning: --grasp {file} (grasp_files[{i}]) is not force closure{}: \
+                 some of its query wrenches have no balancing forces (answered infeasible)",
+                t.certificate.map_or(String::new(), |u| format!(
+                    " (no force pushes along u = [{}])",
+                    u.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ")
+                ))
+            ),
+            Err(e) => eprintln!(
+                "graspbench: warning: --grasp {file} (grasp_files[{i}]): force closure undecided: {e}"
+            ),
+        }
+    }
+}
+
 /// The settings the command line asks for.
 fn settings_from_args(a: &GenerateArgs) -> Result<GeneratorSettings, String> {
+    // The length the μ_s and torque defaults scale with: the object's largest dimension, or the
+    // largest grasp file's size (its contacts' largest distance from their centroid).
+    let length = if a.grasp.is_empty() {
+        a.size
+            .as_ref()
+            .map_or(1.0, |v| v.iter().copied().fold(0.0, f64::max))
+    } else {
+        let mut l: f64 = 0.0;
+        for (i, path) in a.grasp.iter().enumerate() {
+            let g = grasp_solvers::Grasp::load(path).map_err(|e| format!("grasp_files[{i}]: {e}"))?;
+            l = l.max(g.frame().length);
+        }
+        l
+    };
+    let disturbance_torque = a
+        .disturbance_torque
+        .unwrap_or(round12(DEFAULT_DISTURBANCE_TORQUE * length));
+    let mu_spin = a
+        .mu_spin
+        .unwrap_or(DEFAULT_MU_SPIN.map(|x| round12(x * length)));
     let q = QuerySettings {
         directions: a.directions,
         tasks: a.tasks,
@@ -168,7 +224,7 @@ fn settings_from_args(a: &GenerateArgs) -> Result<GeneratorSettings, String> {
         gravity: a.gravity,
         com_offset: a.com_offset,
         disturbance_force: a.disturbance_force,
-        disturbance_torque: a.disturbance_torque,
+        disturbance_torque,
         trajectories: a.trajectories,
         trajectory_length: a.trajectory_length,
         trajectory_step: a.trajectory_step,
@@ -223,7 +279,7 @@ fn settings_from_args(a: &GenerateArgs) -> Result<GeneratorSettings, String> {
             contacts: a.contacts,
             count: a.count,
             mu: a.mu,
-            mu_spin: a.mu_spin,
+            mu_spin,
             hard_fraction: a.hard_fraction,
             frictionless_fraction: a.frictionless_fraction,
             normal_noise: a.normal_noise,
@@ -261,6 +317,7 @@ pub fn run(a: &GenerateArgs) -> Result<(), String> {
         }
     };
     let dataset = generate(&settings, &name, &description).map_err(|e| prefix_flag(&e))?;
+    warn_not_closure(&settings.grasp_files);
     dataset.save(&a.out)?;
     let queries: usize = dataset
         .grasps
