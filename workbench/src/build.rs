@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use grasp_solvers::hierarchy::{BuildReport, build_observed};
 use grasp_solvers::hull::Hull;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use grasp_solvers::{Grasp, Hierarchy, HierarchySettings};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::Serialize;
 
 use crate::cli::{BuildArgs, Format};

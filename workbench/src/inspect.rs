@@ -101,7 +101,9 @@ pub fn run(args: &InspectArgs) -> Result<(), String> {
         }) => Err(format!(
             "{} does not serve {}: {m}",
             args.file.display(),
-            args.grasp.as_ref().map_or(String::new(), |p| p.display().to_string())
+            args.grasp
+                .as_ref()
+                .map_or(String::new(), |p| p.display().to_string())
         )),
         _ => Ok(()),
     }
@@ -160,7 +162,10 @@ fn text(s: &Summary, info: &HierarchyInfo) -> String {
                 "check: serves {} under {} (solve --solver hierarchy --hierarchy {})\n",
                 c.grasp, c.magnitude, s.file
             ),
-            Some(m) => format!("check: does not serve {} under {}: {m}\n", c.grasp, c.magnitude),
+            Some(m) => format!(
+                "check: does not serve {} under {}: {m}\n",
+                c.grasp, c.magnitude
+            ),
         };
     }
     out

@@ -230,8 +230,7 @@ fn contact_words(c: &crate::model::Contact) -> [u64; 11] {
 /// FNV-1a of the grasp's contacts in order (no magnitude): equal for the same grasp file.
 pub fn grasp_fingerprint(grasp: &Grasp) -> u64 {
     crate::oracle::fnv1a(
-        std::iter::once(grasp.len() as u64)
-            .chain(grasp.contacts().iter().flat_map(contact_words)),
+        std::iter::once(grasp.len() as u64).chain(grasp.contacts().iter().flat_map(contact_words)),
     )
 }
 

@@ -185,7 +185,10 @@ fn warn_not_closure(files: &[String]) {
                  some of its query wrenches have no balancing forces (answered infeasible)",
                 t.certificate.map_or(String::new(), |u| format!(
                     " (no force pushes along u = [{}])",
-                    u.iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>().join(", ")
+                    u.iter()
+                        .map(|x| format!("{x:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             ),
             Err(e) => eprintln!(
@@ -206,7 +209,8 @@ fn settings_from_args(a: &GenerateArgs) -> Result<GeneratorSettings, String> {
     } else {
         let mut l: f64 = 0.0;
         for (i, path) in a.grasp.iter().enumerate() {
-            let g = grasp_solvers::Grasp::load(path).map_err(|e| format!("grasp_files[{i}]: {e}"))?;
+            let g =
+                grasp_solvers::Grasp::load(path).map_err(|e| format!("grasp_files[{i}]: {e}"))?;
             l = l.max(g.frame().length);
         }
         l
