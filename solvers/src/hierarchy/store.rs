@@ -5,9 +5,9 @@
 //!
 //! ```text
 //!     magic "GRSPHIER" (8 bytes) · format version u32 · fingerprint u64 · payload length u64
-//!     payload: what it was built for (grasp name, contact count, magnitude, the grasp's
-//!              fingerprints in order and in any order), settings and build report (JSON, each
-//!              length-prefixed), contact count, then the tables
+//!     payload: settings, build report and what it was built for (grasp name, contact count,
+//!              magnitude, the grasp's fingerprints in order and in any order), JSON, each
+//!              length-prefixed; contact count, then the tables
 //!              — points, vertex forces, every facet's normal and deletion, the insertions'
 //!              children, the roots, the leaves (facet, neighbours, vertices, gap)
 //!     CRC-32 of everything before it (u32)
@@ -361,9 +361,9 @@ impl Hierarchy {
         let report = serde_json::to_vec(&report).expect("report serializes");
         let built_for = serde_json::to_vec(&BuiltFor::new(self.set.grasp(), self.set.magnitude()))
             .expect("the record serializes");
-        p.bytes(&built_for);
         p.bytes(&settings);
         p.bytes(&report);
+        p.bytes(&built_for);
         p.u64(self.set.contact_count() as u64);
         p.u64(self.points.len() as u64);
         for x in &self.points {
@@ -420,8 +420,8 @@ impl Hierarchy {
         })
     }
 
-    /// Checks a file's header, length and checksum, and reads its three records (what it was
-    /// built for, settings, report); returns them with a reader at the tables.
+    /// Checks a file's header, length and checksum, and reads its three records (settings,
+    /// report, what it was built for); returns them with a reader at the tables.
     fn open(bytes: &[u8]) -> Result<(HierarchyInfo, Reader<'_>), StoreError> {
         if bytes.len() < MAGIC.len() || bytes[..MAGIC.len()] != MAGIC {
             return Err(StoreError::NotAHierarchy);
@@ -476,8 +476,6 @@ impl Hierarchy {
             data: &body[HEADER..],
             at: 0,
         };
-        let built_for: BuiltFor = serde_json::from_slice(r.bytes()?)
-            .map_err(|e| corrupt(format!("built for: {}", one_line(&e.to_string()))))?;
         // The CRC guards against damage, not against an edit (anyone can recompute it): the
         // settings are checked against the command line's ranges before anything is allocated
         // from them, and the JSON's own words are escaped into one line.
@@ -488,6 +486,8 @@ impl Hierarchy {
             .map_err(|e| corrupt(format!("settings: {}", one_line(&e.to_string()))))?;
         let report: BuildReport = serde_json::from_slice(r.bytes()?)
             .map_err(|e| corrupt(format!("report: {}", one_line(&e.to_string()))))?;
+        let built_for: BuiltFor = serde_json::from_slice(r.bytes()?)
+            .map_err(|e| corrupt(format!("built for: {}", one_line(&e.to_string()))))?;
         let info = HierarchyInfo {
             version,
             fingerprint,
