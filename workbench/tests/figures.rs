@@ -145,12 +145,17 @@ fn reproduce_quick_draws_every_figure_with_data() {
     assert_eq!(claims.lines().count(), 5, "{claims}");
     assert!(!claims.contains("not measured"), "{claims}");
     assert!(results.join("report.md").exists());
-    // A second run replaces the first (same figures, no error on the existing folder).
+    // A second run is refused naming --force and --resume; with --force it replaces the first.
+    let again = graspbench(&["reproduce", "--quick", "--out", dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(!again.status.success(), "a second run overwrote the first");
+    assert!(stderr.contains("--force") && stderr.contains("--resume"), "{stderr}");
     ok(&graspbench(&[
         "reproduce",
         "--quick",
         "--out",
         dir.to_str().unwrap(),
+        "--force",
     ]));
     let _ = std::fs::remove_dir_all(&dir);
 }
