@@ -149,7 +149,10 @@ fn reproduce_quick_draws_every_figure_with_data() {
     let again = graspbench(&["reproduce", "--quick", "--out", dir.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&again.stderr);
     assert!(!again.status.success(), "a second run overwrote the first");
-    assert!(stderr.contains("--force") && stderr.contains("--resume"), "{stderr}");
+    assert!(
+        stderr.contains("--force") && stderr.contains("--resume"),
+        "{stderr}"
+    );
     ok(&graspbench(&[
         "reproduce",
         "--quick",
