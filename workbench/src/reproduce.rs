@@ -758,7 +758,7 @@ fn readme(
             "ray-shooting-convergence",
             "Ray shooting's certified gap against its iterations (pivots and Newton steps), from a cold start, warm from the hierarchy's located facet, and warm from the previous answer along a trajectory.",
             "Accuracy improves with iterations until a desired accuracy is met (the iterative method the paper compares against, and the hierarchy's refinement).",
-            vec!["accuracy"],
+            vec![],
         ),
         (
             "time-to-accuracy",
@@ -773,6 +773,8 @@ fn readme(
             vec![],
         ),
     ];
+    // Each claim's measured paragraph once, under the first figure that checks it.
+    let mut quoted: Vec<(&str, usize)> = Vec::new();
     for (i, (name, what, checks, keys)) in sections.iter().enumerate() {
         let _ = writeln!(s, "### {}. `{name}.svg`\n", i + 1);
         if drawn(name) {
@@ -783,12 +785,24 @@ fn readme(
         let _ = writeln!(s, "{what}\n\n**Claim checked.** {checks}\n");
         for k in keys {
             if let Some(c) = claim(k) {
-                let _ = writeln!(
-                    s,
-                    "**Measured** ({}): {} — **{}**.\n",
-                    c.claim, c.measured, c.verdict
-                );
+                if let Some((_, first)) = quoted.iter().find(|(q, _)| q == k) {
+                    let _ = writeln!(
+                        s,
+                        "**Measured** ({}): see figure {first} — **{}**.\n",
+                        c.claim, c.verdict
+                    );
+                } else {
+                    quoted.push((k, i + 1));
+                    let _ = writeln!(
+                        s,
+                        "**Measured** ({}): {} — **{}**.\n",
+                        c.claim, c.measured, c.verdict
+                    );
+                }
             }
+        }
+        if let Some(text) = figures::measured(name, r) {
+            let _ = writeln!(s, "**Measured in this figure.** {text}\n");
         }
         if *name == "hierarchy-query-time" {
             s += &disagreement(claims, &mechanisms, bench, args.bench.as_deref());
@@ -857,6 +871,9 @@ fn build_summary(r: &Results) -> String {
         "**Measured.** Final builds (medians over grasps, from the build traces):\n\n| magnitude | ε | insertions | facets | memory MiB | build ms (traced twin) | build ms (timed) |\n|---|---:|---:|---:|---:|---:|---:|\n",
     );
     for m in &r.magnitudes {
+        // One row per distinct build (runs that differ only in how they query share it), in
+        // order of decreasing ε.
+        let mut table: Vec<(f64, String, String)> = Vec::new();
         for run in r.runs_of(SolverKind::Hierarchy) {
             let mine: Vec<_> = traces
                 .iter()
@@ -886,14 +903,31 @@ fn build_summary(r: &Results) -> String {
                 .number("epsilon")
                 .or_else(|| default_epsilon(*m))
                 .map_or("-".into(), short);
-            let _ = writeln!(
-                s,
+            let eps_value = run
+                .number("epsilon")
+                .or_else(|| default_epsilon(*m))
+                .unwrap_or(f64::NAN);
+            let key = format!(
+                "{eps}|{}|{}|{}",
+                run.settings["max_facets"],
+                run.settings["max_memory_bytes"],
+                run.settings["max_build_seconds"]
+            );
+            if table.iter().any(|(_, k, _)| *k == key) {
+                continue;
+            }
+            let row = format!(
                 "| {m} | {eps} | {} | {} | {} | {} | {timed} |",
                 med("insertions", 1.0).trim_end_matches(".0"),
                 med("facets", 1.0).trim_end_matches(".0"),
                 med("memory_bytes", 1.0 / (1024.0 * 1024.0)),
                 med("time_ms", 1.0),
             );
+            table.push((eps_value, key, row));
+        }
+        table.sort_by(|a, b| b.0.total_cmp(&a.0));
+        for (_, _, row) in table {
+            let _ = writeln!(s, "{row}");
         }
     }
     s.push('\n');

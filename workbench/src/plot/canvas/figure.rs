@@ -54,6 +54,9 @@ pub struct Series {
     pub range: Range,
     /// A horizontal reference line at `points[0].y` across the panel.
     pub horizontal: bool,
+    /// Text written beside each point (same order as `points`; empty: none) — the setting a
+    /// point stands for (`ε 0.1`); for a reference line, one text at its right end.
+    pub notes: Vec<String>,
 }
 
 impl Series {
@@ -65,6 +68,7 @@ impl Series {
             points,
             range,
             horizontal: false,
+            notes: Vec::new(),
         }
     }
 
@@ -79,7 +83,14 @@ impl Series {
             }],
             range: Range::None,
             horizontal: true,
+            notes: Vec::new(),
         }
+    }
+
+    /// This series with `notes` written beside its points.
+    pub fn noted(mut self, notes: Vec<String>) -> Series {
+        self.notes = notes;
+        self
     }
 
     /// Every y value the series needs visible (ranges included).
@@ -145,6 +156,25 @@ impl Panel {
         }
     }
 
+    /// The panel with its axes refitted as logarithmic (`true`) or linear, keeping their labels.
+    pub fn refit(&mut self, x_log: bool, y_log: bool) {
+        let choice = |log: bool| {
+            if log {
+                ScaleChoice::Log
+            } else {
+                ScaleChoice::Linear
+            }
+        };
+        if self.x.log != x_log {
+            let xs: Vec<f64> = self.series.iter().flat_map(Series::x_values).collect();
+            self.x = Axis::fit(&self.x.label, xs, choice(x_log));
+        }
+        if self.y.log != y_log {
+            let ys: Vec<f64> = self.series.iter().flat_map(Series::y_values).collect();
+            self.y = Axis::fit(&self.y.label, ys, choice(y_log));
+        }
+    }
+
     /// Whether the panel has anything to draw.
     pub fn has_data(&self) -> bool {
         self.series.iter().any(|s| {
@@ -152,6 +182,34 @@ impl Panel {
                 self.y.to_draw(p.y).is_some() && (s.horizontal || self.x.to_draw(p.x).is_some())
             })
         })
+    }
+}
+
+/// Makes the panels of one figure agree on each axis's type: where some panels chose a log axis
+/// and others a linear one (a short span in one magnitude, decades in another), every panel gets
+/// the log axis when all of their values are positive, the linear one otherwise. Call it before
+/// adjusting ranges by hand (it refits).
+pub fn share_axis_types(panels: &mut [Panel]) {
+    let positive = |p: &Panel, x: bool| {
+        p.series.iter().all(|s| {
+            let v = if x { s.x_values() } else { s.y_values() };
+            v.iter().filter(|v| v.is_finite()).all(|v| *v > 0.0)
+        })
+    };
+    let decide = |x: bool| -> Option<bool> {
+        let logs: Vec<bool> = panels
+            .iter()
+            .map(|p| if x { p.x.log } else { p.y.log })
+            .collect();
+        if logs.iter().all(|l| *l) || logs.iter().all(|l| !*l) {
+            return None;
+        }
+        Some(panels.iter().all(|p| positive(p, x)))
+    };
+    let (x, y) = (decide(true), decide(false));
+    for p in panels.iter_mut() {
+        let (xl, yl) = (x.unwrap_or(p.x.log), y.unwrap_or(p.y.log));
+        p.refit(xl, yl);
     }
 }
 

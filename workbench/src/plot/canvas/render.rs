@@ -226,7 +226,8 @@ pub(super) fn draw_legend(
         if e.style.width > 0 {
             let style = e.style.colour.stroke_width(e.style.width);
             if e.style.dashed {
-                area.draw(&DashedPathElement::new(vec![(x, y), (x1, y)], 8, 5, style))
+                let (d, g) = e.style.dash;
+                area.draw(&DashedPathElement::new(vec![(x, y), (x1, y)], d, g, style))
                     .map_err(err)?;
             } else {
                 area.draw(&PathElement::new(vec![(x, y), (x1, y)], style))
@@ -246,37 +247,92 @@ pub(super) fn draw_legend(
     Ok(())
 }
 
-/// One marker in pixel coordinates of `area`.
+/// One marker in pixel coordinates of `area`, on a white halo so that a marker drawn over
+/// another series' line or marker keeps its shape.
 pub(super) fn draw_marker(
+    area: &DrawingArea<SVGBackend<'_>, Shift>,
+    marker: Marker,
+    at: (i32, i32),
+    c: RGBColor,
+) -> Result<(), String> {
+    shape(area, marker, at, WHITE, 2)?;
+    shape(area, marker, at, c, 0)
+}
+
+/// The shape of `marker` at `(x, y)`, grown by `grow` px (the halo).
+fn shape(
     area: &DrawingArea<SVGBackend<'_>, Shift>,
     marker: Marker,
     (x, y): (i32, i32),
     c: RGBColor,
+    grow: i32,
 ) -> Result<(), String> {
+    let g = grow;
     match marker {
-        Marker::Circle => area.draw(&Circle::new((x, y), 6, c.filled())),
+        Marker::Circle => area.draw(&Circle::new((x, y), (6 + g) as u32, c.filled())),
+        // A ring's halo is a ring too: what lies under an open marker stays visible.
+        Marker::Ring if g > 0 => area.draw(&Circle::new((x, y), 6, c.stroke_width(2 + 2 * g as u32))),
         Marker::Ring => area.draw(&Circle::new((x, y), 6, c.stroke_width(2))),
         Marker::Square => area.draw(&Rectangle::new(
-            [(x - 5, y - 5), (x + 5, y + 5)],
+            [(x - 6 - g, y - 6 - g), (x + 6 + g, y + 6 + g)],
             c.filled(),
         )),
         Marker::Triangle => area.draw(&Polygon::new(
-            vec![(x, y - 7), (x - 7, y + 5), (x + 7, y + 5)],
+            vec![
+                (x, y - 8 - g),
+                (x - 8 - g, y + 6 + g / 2),
+                (x + 8 + g, y + 6 + g / 2),
+            ],
             c.filled(),
         )),
         Marker::Cross => {
+            let w = 3 + 2 * g as u32;
             area.draw(&PathElement::new(
                 vec![(x - 6, y - 6), (x + 6, y + 6)],
-                c.stroke_width(3),
+                c.stroke_width(w),
             ))
             .map_err(err)?;
             area.draw(&PathElement::new(
                 vec![(x - 6, y + 6), (x + 6, y - 6)],
-                c.stroke_width(3),
+                c.stroke_width(w),
             ))
         }
     }
     .map_err(err)
+}
+
+/// `text` at data coordinates `at` of a chart, moved by `(dx, dy)` px.
+fn chart_text(
+    chart: &mut Chart<'_, '_>,
+    text: &str,
+    at: (f64, f64),
+    (dx, dy): (i32, i32),
+    c: RGBColor,
+    pos: Pos,
+) -> Result<(), String> {
+    let area = chart.plotting_area();
+    let (x, y) = area.map_coordinate(&at);
+    let (bx, by) = area.get_base_pixel();
+    let root = area.strip_coord_spec();
+    root.draw(&Text::new(
+        text.to_string(),
+        (x - bx + dx, y - by + dy),
+        font(NOTE_SIZE).color(&c).pos(pos),
+    ))
+    .map_err(err)
+}
+
+/// A line between two data points (a bar of a range), clipped to the chart.
+fn segment(
+    chart: &mut Chart<'_, '_>,
+    a: (f64, f64),
+    b: (f64, f64),
+    style: ShapeStyle,
+) -> Result<(), String> {
+    chart
+        .draw_series(std::iter::once(PathElement::new(vec![a, b], style)))
+        .map(|_| ())
+        .map_err(err)
 }
 
 /// A marker at data coordinates of a chart.
@@ -307,7 +363,7 @@ pub(super) fn draw_panel(
         .unwrap_or(20);
     let mut chart = ChartBuilder::on(area)
         .caption(panel.title.clone(), font(PANEL_TITLE_SIZE))
-        .margin_top(6)
+        .margin_top(18)
         .margin_left(12)
         .margin_right(26)
         .margin_bottom(6)
@@ -360,46 +416,65 @@ pub(super) fn draw_panel(
                 .map_err(err)?;
         }
     }
+    // Reference lines next, under every series, with their note at the right end.
+    for s in panel.series.iter().filter(|s| s.horizontal) {
+        let Some(y) = s.points.first().and_then(|p| panel.y.to_draw(p.y)) else {
+            continue;
+        };
+        let style = s.style.colour.stroke_width(s.style.width.max(1));
+        let line = vec![(x0, y), (x1, y)];
+        if s.style.dashed {
+            chart
+                .draw_series(std::iter::once(DashedPathElement::new(
+                    line,
+                    s.style.dash.0,
+                    s.style.dash.1,
+                    style,
+                )))
+                .map_err(err)?;
+        } else {
+            chart
+                .draw_series(std::iter::once(PathElement::new(line, style)))
+                .map_err(err)?;
+        }
+        if let Some(note) = s.notes.first() {
+            chart_text(
+                &mut chart,
+                note,
+                (x1, y),
+                (-6, -3),
+                s.style.colour,
+                Pos::new(HPos::Right, VPos::Bottom),
+            )?;
+        }
+    }
     for s in &panel.series {
         let colour = s.style.colour;
         if s.horizontal {
-            let Some(y) = s.points.first().and_then(|p| panel.y.to_draw(p.y)) else {
-                continue;
-            };
-            let style = colour.stroke_width(s.style.width.max(1));
-            let line = vec![(x0, y), (x1, y)];
-            if s.style.dashed {
-                chart
-                    .draw_series(std::iter::once(DashedPathElement::new(line, 10, 6, style)))
-                    .map_err(err)?;
-            } else {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(line, style)))
-                    .map_err(err)?;
-            }
             continue;
         }
         if s.range == Range::Bars {
+            // Bars drawn as plain lines with end caps (plotters' ErrorBar adds a circle at the
+            // centre, which would hide the series' own marker).
+            let bar = colour.mix(0.8).stroke_width(2);
+            let (cap_x, cap_y) = ((x1 - x0) * 0.008, (y1 - y0) * 0.01);
             for p in &s.points {
                 let Some((x, y)) = to(p) else { continue };
-                let bar = colour.stroke_width(2);
                 if let Some((lo, hi)) = p.y_range {
                     let lo = panel.y.to_draw(lo).unwrap_or(y0).clamp(y0, y1);
                     let hi = panel.y.to_draw(hi).unwrap_or(y1).clamp(y0, y1);
-                    chart
-                        .draw_series(std::iter::once(ErrorBar::new_vertical(
-                            x, lo, y, hi, bar, 10,
-                        )))
-                        .map_err(err)?;
+                    segment(&mut chart, (x, lo), (x, hi), bar)?;
+                    for e in [lo, hi] {
+                        segment(&mut chart, (x - cap_x, e), (x + cap_x, e), bar)?;
+                    }
                 }
                 if let Some((lo, hi)) = p.x_range {
                     let lo = panel.x.to_draw(lo).unwrap_or(x0).clamp(x0, x1);
                     let hi = panel.x.to_draw(hi).unwrap_or(x1).clamp(x0, x1);
-                    chart
-                        .draw_series(std::iter::once(ErrorBar::new_horizontal(
-                            y, lo, x, hi, bar, 10,
-                        )))
-                        .map_err(err)?;
+                    segment(&mut chart, (lo, y), (hi, y), bar)?;
+                    for e in [lo, hi] {
+                        segment(&mut chart, (e, y - cap_y), (e, y + cap_y), bar)?;
+                    }
                 }
             }
         }
@@ -410,8 +485,8 @@ pub(super) fn draw_panel(
                 chart
                     .draw_series(std::iter::once(DashedPathElement::new(
                         line.clone(),
-                        10,
-                        6,
+                        s.style.dash.0,
+                        s.style.dash.1,
                         style,
                     )))
                     .map_err(err)?;
@@ -421,10 +496,68 @@ pub(super) fn draw_panel(
                     .map_err(err)?;
             }
         }
-        if let Some(m) = s.style.marker {
-            for p in &line {
-                chart_marker(&mut chart, m, *p, colour)?;
+    }
+    // Markers over every line, then the points' notes.
+    for s in panel.series.iter().filter(|s| !s.horizontal) {
+        let Some(m) = s.style.marker else { continue };
+        for p in s.points.iter().filter_map(to) {
+            chart_marker(&mut chart, m, p, s.style.colour)?;
+        }
+    }
+    // Each note at the first place beside its marker that keeps it inside the plot and off
+    // every marker and earlier note (in px).
+    let markers: Vec<(i32, i32)> = panel
+        .series
+        .iter()
+        .filter(|s| !s.horizontal && s.style.marker.is_some())
+        .flat_map(|s| s.points.iter().filter_map(to))
+        .map(|p| chart.plotting_area().map_coordinate(&p))
+        .collect();
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let mut placed: Vec<[i32; 4]> = Vec::new();
+    for s in panel.series.iter().filter(|s| !s.horizontal) {
+        for (p, note) in s.points.iter().zip(&s.notes) {
+            let Some(at) = to(p) else { continue };
+            if note.is_empty() {
+                continue;
             }
+            let (mx, my) = chart.plotting_area().map_coordinate(&at);
+            let w = text_width(note, NOTE_SIZE) as i32;
+            let h = (NOTE_SIZE / 1.24) as i32;
+            // (dx, dy) of the box's top-left corner from the marker.
+            let candidates = [
+                (10, 6),
+                (10, -6 - h),
+                (-10 - w, 6),
+                (-10 - w, -6 - h),
+                (-w / 2, 12),
+                (-w / 2, -12 - h),
+            ];
+            let fits = |(dx, dy): (i32, i32)| {
+                let b = [mx + dx, my + dy, mx + dx + w, my + dy + h];
+                let inside = b[0] >= xr.start && b[2] <= xr.end && b[1] >= yr.start && b[3] <= yr.end;
+                let clear_of_markers = markers.iter().all(|&(x, y)| {
+                    x + 8 < b[0] || x - 8 > b[2] || y + 8 < b[1] || y - 8 > b[3]
+                });
+                let clear_of_notes = placed
+                    .iter()
+                    .all(|o| o[2] < b[0] || o[0] > b[2] || o[3] < b[1] || o[1] > b[3]);
+                inside && clear_of_markers && clear_of_notes
+            };
+            let (dx, dy) = candidates
+                .iter()
+                .copied()
+                .find(|c| fits(*c))
+                .unwrap_or(candidates[0]);
+            placed.push([mx + dx, my + dy, mx + dx + w, my + dy + h]);
+            chart_text(
+                &mut chart,
+                note,
+                at,
+                (dx, dy),
+                s.style.colour,
+                Pos::new(HPos::Left, VPos::Top),
+            )?;
         }
     }
     Ok(())

@@ -11,6 +11,8 @@ pub(super) const AXIS_DESC_SIZE: f64 = 26.0;
 pub(super) const TICK_SIZE: f64 = 24.0;
 pub(super) const LEGEND_SIZE: f64 = 24.0;
 pub(super) const CAPTION_SIZE: f64 = 21.0;
+/// Notes beside points and reference lines.
+pub(super) const NOTE_SIZE: f64 = 20.0;
 
 /// Colour-blind-safe colours (Okabe and Ito), black first; yellow is left out (too pale on
 /// white).
@@ -51,6 +53,9 @@ pub struct Style {
     pub colour: RGBColor,
     /// Dashed line.
     pub dashed: bool,
+    /// Dash and gap lengths (px) of a dashed line: long dashes, dashes and dots tell apart
+    /// lines of one colour.
+    pub dash: (u32, u32),
     /// Line width in px (0: no line).
     pub width: u32,
     /// Marker at each point.
@@ -63,6 +68,7 @@ impl Style {
         Style {
             colour,
             dashed: false,
+            dash: (10, 6),
             width: 3,
             marker: None,
         }
@@ -77,11 +83,34 @@ impl Style {
         }
     }
 
+    /// A dotted line (short dashes).
+    pub fn dotted(colour: RGBColor) -> Style {
+        Style {
+            dash: (3, 5),
+            ..Style::dashed(colour)
+        }
+    }
+
+    /// A line of long dashes.
+    pub fn long_dashed(colour: RGBColor) -> Style {
+        Style {
+            dash: (20, 7),
+            ..Style::dashed(colour)
+        }
+    }
+
+    /// This style with line width `width` px.
+    pub fn thick(mut self, width: u32) -> Style {
+        self.width = width;
+        self
+    }
+
     /// Markers only.
     pub fn points(colour: RGBColor, marker: Marker) -> Style {
         Style {
             colour,
             dashed: false,
+            dash: (10, 6),
             width: 0,
             marker: Some(marker),
         }

@@ -22,6 +22,7 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
     let mut err_series = Vec::new();
     let mut time_series = Vec::new();
     let mut ok_series = Vec::new();
+    let mut socp_error = None;
     for (i, solver) in [SolverKind::LpInner, SolverKind::LpOuter]
         .into_iter()
         .enumerate()
@@ -42,12 +43,12 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
                 continue;
             }
             let errs = values(
-                rows.iter().copied().filter(|row| row.status.is_success()),
+                rows.iter().copied().filter(|row| answered(row.status)),
                 |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
             );
             e_pts.extend(point(k, errs));
             t_pts.extend(point(k, rows.iter().map(|row| row.time_us)));
-            let ok = rows.iter().filter(|row| row.status.is_success()).count();
+            let ok = rows.iter().filter(|row| answered(row.status)).count();
             s_pts.push(Point {
                 n: rows.len(),
                 ..Point::at(k, 100.0 * ok as f64 / rows.len() as f64)
@@ -74,33 +75,45 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
         }
         let errs = values(
             r.cold_rows(&run.label, None)
-                .filter(|row| row.status.is_success()),
+                .filter(|row| answered(row.status)),
             |row| row.rel_error.map(|e| e.max(ERROR_FLOOR)),
         );
-        if let Some(p) = point(0.0, errs) {
-            err_series.push(Series::reference(
-                "SOCP (clarabel), exact cones (median)",
-                Style::dashed(colour(0)),
-                p.y,
-                p.n,
-            ));
-        }
+        socp_error = point(0.0, errs);
     }
     let mut success_panel = Panel::fitted(
-        "answered (solved or reduced accuracy)",
+        format!("answered ({ANSWERED})"),
         ("generators per contact K", ScaleChoice::Log),
         ("queries answered (%)", ScaleChoice::Linear),
         ok_series,
     );
     success_panel.y = success_panel.y.including(0.0, 100.0);
     success_panel.y.max = success_panel.y.max.min(104.0);
+    // The SOCP's error (near its tolerance, decades below the LPs') is drawn only when it lies
+    // in the LPs' range; otherwise the caption quotes it, so that it does not squash the LP data.
+    let mut error_panel = Panel::fitted(
+        "relative error",
+        ("generators per contact K", ScaleChoice::Log),
+        ("relative error |σ − σ*|/σ*", ScaleChoice::Log),
+        err_series,
+    );
+    let mut socp_note = None;
+    if let Some(p) = socp_error {
+        if p.y >= error_panel.y.min && p.y <= error_panel.y.max {
+            error_panel.series.push(Series::reference(
+                "SOCP (clarabel), exact cones (median)",
+                Style::dashed(colour(0)),
+                p.y,
+                p.n,
+            ));
+        } else {
+            socp_note = Some(format!(
+                "The SOCP's median relative error, {}, lies below the error panel's range and is not drawn there.",
+                super::super::canvas::plain(p.y)
+            ));
+        }
+    }
     let mut panels = vec![
-        Panel::fitted(
-            "relative error",
-            ("generators per contact K", ScaleChoice::Log),
-            ("relative error |σ − σ*|/σ*", ScaleChoice::Log),
-            err_series,
-        ),
+        error_panel,
         Panel::fitted(
             "time per query",
             ("generators per contact K", ScaleChoice::Log),
@@ -132,7 +145,10 @@ pub fn linearized_cones(r: &Results) -> FigureOutcome {
             format!(
                 "Median over cold queries of every magnitude ({mags}), band p10–p90; errors over answered queries only. Inner LP: K generators inside each cone (σ ≥ σ*); outer LP: K tangent facets (σ ≤ σ*)."
             ),
-            format!("Data: {}.", r.source),
-        ],
+        ]
+        .into_iter()
+        .chain(socp_note)
+        .chain([format!("Data: {}.", r.source)])
+        .collect(),
     })
 }

@@ -24,6 +24,7 @@ use plotters::style::RGBColor;
 
 use super::canvas::{
     Figure, LegendPlace, Marker, Panel, Point, Range, ScaleChoice, Series, Style, colour,
+    share_axis_types,
 };
 use super::data::{by_step, by_step_pairs, point, point2, values};
 use crate::results::plan::RunRecord;
@@ -62,6 +63,17 @@ pub const ALL: [(&str, FigureFn); 6] = [
     ("time-to-accuracy", time_to_accuracy),
     ("linearized-cones", linearized_cones),
 ];
+
+/// Whether a query row counts as answered in the figures (its σ and error are drawn, it counts
+/// toward "queries answered"): the one place the figures decide it, so that a change in what the
+/// statuses mean (an `approximate` status, say) is made here once. Today: the report's success,
+/// solved at full or reduced accuracy.
+pub fn answered(status: RowStatus) -> bool {
+    status.is_success()
+}
+
+/// What [`answered`] counts, for panel titles and captions.
+pub const ANSWERED: &str = "solved or reduced accuracy";
 
 /// Relative errors below this are drawn at it (a log axis has no zero).
 pub const ERROR_FLOOR: f64 = 1e-16;
@@ -181,6 +193,98 @@ fn median_time(r: &Results, run: &str, magnitude: Option<Magnitude>) -> Option<(
         .collect();
     let p = point(0.0, t)?;
     Some((p.y, p.n))
+}
+
+/// What a figure shows, in numbers read off the figure itself (its medians), for the README of
+/// `paper-figures/`: for the figures no claim of the paper measures on its own (ray shooting's
+/// convergence, the linearized cones). `None` for the others or when the figure is not drawn.
+pub fn measured(name: &str, r: &Results) -> Option<String> {
+    let fig = match ALL.iter().find(|(n, _)| *n == name).map(|(_, f)| f(r))? {
+        FigureOutcome::Drawn(f) => f,
+        FigureOutcome::Skipped(_) => return None,
+    };
+    let g = |v: f64| super::canvas::plain(v);
+    match name {
+        "ray-shooting-convergence" => {
+            let mut parts = Vec::new();
+            for p in &fig.panels {
+                let tol = p.series.iter().find(|s| s.horizontal).map(|s| s.points[0].y);
+                let mut line = Vec::new();
+                for s in p.series.iter().filter(|s| !s.horizontal) {
+                    let (Some(first), Some(last)) = (s.points.first(), s.points.last()) else {
+                        continue;
+                    };
+                    let reached = tol
+                        .and_then(|t| s.points.iter().find(|q| q.y <= t))
+                        .map_or("does not reach the requested gap".to_string(), |q| {
+                            format!("reaches it after {} iterations", g(q.x))
+                        });
+                    line.push(format!(
+                        "{} starts at {} (iteration {}), {reached}, ends at {} (iteration {})",
+                        s.label,
+                        g(first.y),
+                        g(first.x),
+                        g(last.y),
+                        g(last.x)
+                    ));
+                }
+                if !line.is_empty() {
+                    parts.push(format!("{}: {}", p.title, line.join("; ")));
+                }
+            }
+            let tol = fig
+                .panels
+                .iter()
+                .flat_map(|p| p.series.iter().filter(|s| s.horizontal))
+                .map(|s| s.points[0].y)
+                .next();
+            Some(format!(
+                "Median certified gap of the traced solves{} — {}.",
+                tol.map_or(String::new(), |t| format!(
+                    " against the requested {}",
+                    short(t)
+                )),
+                parts.join(". ")
+            ))
+        }
+        "linearized-cones" => {
+            let mut parts = Vec::new();
+            let [err, time, ok] = [0, 1, 2].map(|i| fig.panels.get(i));
+            for s in err?.series.iter().filter(|s| !s.horizontal) {
+                let find = |panel: Option<&Panel>, k: f64| {
+                    panel
+                        .and_then(|p| p.series.iter().find(|t| t.label == s.label))
+                        .and_then(|t| t.points.iter().find(|q| q.x == k))
+                        .map(|q| q.y)
+                };
+                let per_k: Vec<String> = s
+                    .points
+                    .iter()
+                    .map(|q| {
+                        format!(
+                            "K {}: error {}, {} µs, {} % answered",
+                            g(q.x),
+                            g(q.y),
+                            find(time, q.x).map_or("-".into(), g),
+                            find(ok, q.x).map_or("-".into(), |v| format!("{v:.0}"))
+                        )
+                    })
+                    .collect();
+                parts.push(format!("{}: {}", s.label, per_k.join("; ")));
+            }
+            let socp = time?
+                .series
+                .iter()
+                .find(|s| s.horizontal)
+                .map(|s| format!(" The SOCP with exact cones: median {} µs.", g(s.points[0].y)))
+                .unwrap_or_default();
+            Some(format!(
+                "Medians over cold queries of every magnitude (errors over answered queries) — {}.{socp}",
+                parts.join(". ")
+            ))
+        }
+        _ => None,
+    }
 }
 
 #[cfg(test)]

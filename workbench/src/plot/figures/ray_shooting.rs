@@ -105,6 +105,21 @@ pub fn ray_shooting_convergence(r: &Results) -> FigureOutcome {
     if !panels.iter().any(Panel::has_data) {
         return skip("the ray-shooting traces hold no certified gaps");
     }
+    share_axis_types(&mut panels);
+    // Why the trajectory line ends at the requested gap and the others near machine precision:
+    // the settings of the run that answered them.
+    let settings = reference_run(r, SolverKind::RayShooting, None);
+    let setting = |k: &str| settings.and_then(|run| run.settings.get(k)).cloned();
+    let polish_warm = setting("newton_warm").and_then(|v| v.as_bool());
+    let newton_gap = settings.and_then(|run| run.number("newton_gap"));
+    let trajectories = counts.get(classes[2].0).copied().unwrap_or(0) > 0;
+    let mut why = Vec::new();
+    if let (true, Some(false), Some(g)) = (trajectories, polish_warm, newton_gap) {
+        why.push(format!(
+            "Why the trajectory line ends at the requested gap and takes more iterations than a cold start: warm starts skip the Newton polish (newton_warm = false, the default), so they stop as soon as their pivots reach the tolerance, and pivots shrink the gap about linearly. Cold and facet starts hand over to the Newton polish of the dual once the gap is below newton_gap = {}, which converges quadratically to near machine precision in a few steps — the drop to 1e-15.",
+            short(g)
+        ));
+    }
     let counted: Vec<String> = classes
         .iter()
         .map(|(l, _, _)| format!("{l}: {}", counts.get(l).copied().unwrap_or(0)))
@@ -119,8 +134,13 @@ pub fn ray_shooting_convergence(r: &Results) -> FigureOutcome {
         caption: vec![
             "Median over traced solves (band p10–p90) of the certified gap after k iterations; a solve that stopped keeps its final gap, one without a certified gap yet counts as +∞.".into(),
             "Facet: the engine from the located facet's six vertices with its Newton hand-over on, as the hierarchy refines; trajectory: ray shooting's warm variant at its settings.".into(),
+        ]
+        .into_iter()
+        .chain(why)
+        .chain([
             format!("Traced solves, all magnitudes — {}.", counted.join("; ")),
             format!("Data: {}.", r.source),
-        ],
+        ])
+        .collect(),
     })
 }

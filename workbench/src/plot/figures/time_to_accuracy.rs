@@ -70,6 +70,7 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
         Marker::Ring,
     ];
     let mut clamped = false;
+    let mut traced = false;
     let mut panels = Vec::new();
     for m in &mags {
         let mut series = Vec::new();
@@ -78,7 +79,7 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
             for run in runs {
                 let rows: Vec<_> = r
                     .cold_rows(&run.label, Some(*m))
-                    .filter(|row| row.status.is_success() && row.rel_error.is_some())
+                    .filter(|row| answered(row.status) && row.rel_error.is_some())
                     .collect();
                 let times: Vec<f64> = rows.iter().map(|row| row.time_us).collect();
                 let errs: Vec<f64> = rows
@@ -152,6 +153,7 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
                 .iter()
                 .position(|(f, _)| f.starts_with(solver_name(solver)))
                 .unwrap_or(4 + j);
+            traced = true;
             series.push(Series::new(
                 format!("{}, {what}", solver_name(solver)),
                 Style::dashed(colour(c)),
@@ -169,10 +171,20 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
     if !panels.iter().any(Panel::has_data) {
         return skip("no successful cold query with a relative error");
     }
+    share_axis_types(&mut panels);
     let mut caption = vec![
-        "Markers: one run each (a solver with one setting), median time and median error over its cold queries (directions and task wrenches), bars p10–p90; failures left out (see the report's success rates).".into(),
-        "Dashed: the default runs' convergence traces, medians over traced queries after k iterations (SOCP and LPs: a solve with iteration limit k; ray shooting: time since the start).".into(),
+        "Markers: one run each (a solver with one setting), median time and median error over its cold queries (directions and task wrenches), bars p10–p90; failures left out (see the report's success rates).".to_string(),
     ];
+    if traced {
+        caption.push("Dashed: the default runs' convergence traces, medians over traced queries after k iterations (SOCP and LPs: a solve with iteration limit k; ray shooting: time since the start).".into());
+    }
+    let close = coinciding(&panels, "ray shooting", "hierarchy, refined");
+    if !close.is_empty() {
+        caption.push(format!(
+            "Ray shooting and the refined hierarchy meet ({}): both end in the same engine's Newton polish, which lands near machine precision whatever the requested tolerance, and the hierarchy's start saves only a few pivots — so their markers overlap.",
+            close.join(", ")
+        ));
+    }
     if clamped {
         caption.push(format!(
             "Errors below {} are drawn at {} (a log axis has no zero).",
@@ -195,4 +207,29 @@ pub fn time_to_accuracy(r: &Results) -> FigureOutcome {
         panel_size: GRID_PANEL,
         caption,
     })
+}
+
+/// Panels where a marker of the family starting with `a` lies within a factor 1.5 in time and 10
+/// in error of one of the family starting with `b`: their titles.
+fn coinciding(panels: &[Panel], a: &str, b: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for p in panels {
+        let points = |f: &str| -> Vec<Point> {
+            p.series
+                .iter()
+                .filter(|s| s.label.starts_with(f) && s.style.marker.is_some())
+                .flat_map(|s| s.points.iter().copied())
+                .collect()
+        };
+        let (pa, pb) = (points(a), points(b));
+        let near = pa.iter().any(|u| {
+            pb.iter().any(|v| {
+                (u.x / v.x).ln().abs() < 1.5f64.ln() && (u.y / v.y).log10().abs() < 1.0
+            })
+        });
+        if near {
+            out.push(p.title.clone());
+        }
+    }
+    out
 }
