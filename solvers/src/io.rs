@@ -1,7 +1,7 @@
 //! The grasp file format (JSON) and its reader and writer.
 //!
 //! ```json
-//! {"name": "optional", "contacts": [
+//! {"name": "optional", "shape": {"sphere": {"radius": 0.03}}, "contacts": [
 //!   {"position": [x, y, z], "normal": [x, y, z], "mu": 0.5, "mu_spin": 0.02},
 //!   {"position": [x, y, z], "normal": [x, y, z], "tangent": [x, y, z], "mu": 0.5}
 //! ]}
@@ -10,7 +10,9 @@
 //! `normal` is the inward direction the finger pushes along (any finite non-zero vector; it is
 //! normalized). `mu` is required; `mu_spin` (a length, in the file's units) defaults to 0, a hard
 //! finger; `tangent` optionally fixes the first tangent direction (reported tangential forces are
-//! along it). Unknown fields are rejected, so a misspelt `mu_spin` is an error rather than a hard
+//! along it). `shape` optionally names the object's surface, centred at the origin, as the
+//! dataset generator writes it (`sphere`, `box`, `cylinder` along z, `ellipsoid`;
+//! [`Shape`](crate::random::Shape)); only `graspbench draw` reads it. Unknown fields are rejected, so a misspelt `mu_spin` is an error rather than a hard
 //! finger.
 
 use std::path::{Path, PathBuf};
@@ -95,6 +97,8 @@ impl GraspFileError {
 struct GraspFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    shape: Option<crate::random::Shape>,
     contacts: Vec<ContactEntry>,
 }
 
@@ -125,7 +129,14 @@ impl Grasp {
             .collect::<Result<Vec<_>, _>>()
             .and_then(Grasp::new)
             .map_err(|source| GraspFileError::Invalid { path: None, source })?;
+        if let Some(shape) = &file.shape {
+            shape.validate().map_err(|e| GraspFileError::Json {
+                path: None,
+                source: <serde_json::Error as serde::de::Error>::custom(format!("shape: {e}")),
+            })?;
+        }
         grasp.name = file.name;
+        grasp.shape = file.shape;
         Ok(grasp)
     }
 
@@ -142,6 +153,7 @@ impl Grasp {
     pub fn to_json(&self) -> String {
         let file = GraspFile {
             name: self.name.clone(),
+            shape: self.shape,
             contacts: self
                 .contacts()
                 .iter()
@@ -173,6 +185,21 @@ mod tests {
         assert!(g.contacts()[1].is_hard());
         assert_eq!(g.contacts()[1].tangent().z, 1.0);
         assert_eq!(Grasp::from_json(&g.to_json()).unwrap(), g);
+        assert_eq!(g.shape, None);
+        let with_shape = r#"{"shape": {"box": {"half_extents": [1, 0.5, 0.2]}}, "contacts": [
+            {"position": [-1, 0, 0], "normal": [1, 0, 0], "mu": 0.5}]}"#;
+        let g = Grasp::from_json(with_shape).unwrap();
+        assert_eq!(
+            g.shape,
+            Some(crate::random::Shape::Box {
+                half_extents: [1.0, 0.5, 0.2]
+            })
+        );
+        assert_eq!(Grasp::from_json(&g.to_json()).unwrap(), g);
+        let bad = Grasp::from_json(&with_shape.replace("0.5, 0.2", "-0.5, 0.2"))
+            .unwrap_err()
+            .to_string();
+        assert!(bad.contains("shape") && bad.contains("positive"), "{bad}");
     }
 
     #[test]

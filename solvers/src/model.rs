@@ -426,6 +426,9 @@ impl ContactForce {
 pub struct Grasp {
     /// Optional human-readable name (from the grasp file).
     pub name: Option<String>,
+    /// The object's surface the contacts lie on, when the grasp file names it (for drawing; no
+    /// solver reads it).
+    pub shape: Option<crate::random::Shape>,
     contacts: Vec<Contact>,
     frame: WrenchFrame,
 }
@@ -452,6 +455,7 @@ impl Grasp {
         }
         Ok(Grasp {
             name: None,
+            shape: None,
             contacts,
             frame,
         })

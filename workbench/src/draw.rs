@@ -24,8 +24,9 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use grasp_solvers::{Grasp, Solution, SolverChoice, Verification, verify};
 
 use crate::cli::DrawArgs;
-use crate::plot::canvas::colour;
+use crate::plot::canvas::{PALETTE, colour, nice_step, plain};
 use crate::table::{num, sci};
+use grasp_solvers::random::Shape;
 
 /// Side of one view (px).
 const VIEW: u32 = 520;
@@ -52,6 +53,58 @@ struct Scene {
     forces: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// The resultant force the contacts must apply, drawn at the object origin.
     resultant: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// The object's surface, when the grasp file names it.
+    shape: Option<Shape>,
+}
+
+/// The colour of contact `i`: the palette without its black, which the resultant force and the
+/// origin use.
+fn contact_colour(i: usize) -> RGBColor {
+    colour(1 + i % (PALETTE.len() - 1))
+}
+
+/// The outline of `shape` in a view with object axes `h` (horizontal) and `v` (vertical): a
+/// closed polygon (orthographic projection: a sphere's and an ellipsoid's is the ellipse of the
+/// two semi-axes, a box's the rectangle of its half extents, a cylinder along z a rectangle from
+/// the front and side and a circle from the top).
+fn outline(shape: &Shape, h: usize, v: usize) -> Vec<(f64, f64)> {
+    let ellipse = |a: f64, b: f64| -> Vec<(f64, f64)> {
+        (0..=72)
+            .map(|k| {
+                let t = std::f64::consts::TAU * k as f64 / 72.0;
+                (a * t.cos(), b * t.sin())
+            })
+            .collect()
+    };
+    let rect = |a: f64, b: f64| vec![(-a, -b), (a, -b), (a, b), (-a, b), (-a, -b)];
+    match *shape {
+        Shape::Sphere { radius } => ellipse(radius, radius),
+        Shape::Ellipsoid { semi_axes: s } => ellipse(s[h], s[v]),
+        Shape::Box { half_extents: e } => rect(e[h], e[v]),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => {
+            let extent = |k: usize| if k == 2 { half_height } else { radius };
+            if v == 2 || h == 2 {
+                rect(extent(h), extent(v))
+            } else {
+                ellipse(radius, radius)
+            }
+        }
+    }
+}
+
+/// The extreme points of `shape` along each axis (for the views' ranges).
+fn shape_extent(shape: &Shape) -> Vector3<f64> {
+    match *shape {
+        Shape::Sphere { radius } => Vector3::repeat(radius),
+        Shape::Ellipsoid { semi_axes: s } | Shape::Box { half_extents: s } => Vector3::from(s),
+        Shape::Cylinder {
+            radius,
+            half_height,
+        } => Vector3::new(radius, radius, half_height),
+    }
 }
 
 fn err<E: std::fmt::Debug>(e: E) -> String {
@@ -123,6 +176,7 @@ fn scene(grasp: &Grasp, forces: Option<(&Solution, Vector3<f64>)>) -> Scene {
         cones,
         forces: arrows,
         resultant,
+        shape: grasp.shape,
     }
 }
 
@@ -167,7 +221,8 @@ fn view_chart<'a, 'b>(
         .margin(10)
         .margin_right(24)
         .x_label_area_size(52)
-        .y_label_area_size(62)
+        // Room for tick labels of up to six characters ("-0.025") beside the axis title.
+        .y_label_area_size(96)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)
 }
@@ -189,15 +244,16 @@ fn draw_view(
     (title, h, v): (&str, usize, usize),
     range: ((f64, f64), (f64, f64)),
 ) -> Result<(), String> {
-    let ((x0, x1), _) = range;
+    let ((x0, x1), (y0, y1)) = range;
     let mut chart = view_chart(area, title, range)?;
-    let fmt = |t: &f64| crate::plot::canvas::plain(*t);
+    let xfmt = |t: &f64| tick_label(*t, x1 - x0);
+    let yfmt = |t: &f64| tick_label(*t, y1 - y0);
     chart
         .configure_mesh()
         .x_desc(format!("{} (grasp length unit)", AXIS_NAMES[h]))
         .y_desc(format!("{} (grasp length unit)", AXIS_NAMES[v]))
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&yfmt)
         .x_labels(6)
         .y_labels(6)
         .label_style(font(19.0))
@@ -221,9 +277,24 @@ fn draw_view(
             )))
             .map_err(err)?;
     }
+    if let Some(shape) = &s.shape {
+        let line = outline(shape, h, v);
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                line.clone(),
+                RGBColor(120, 120, 120).mix(0.10).filled(),
+            )))
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                line,
+                RGBColor(110, 110, 110).stroke_width(2),
+            )))
+            .map_err(err)?;
+    }
     for (i, cone) in s.cones.iter().enumerate() {
         let Some(pts) = cone else { continue };
-        let col = colour(1 + i);
+        let col = contact_colour(i);
         let outline = hull(pts.iter().map(p2).collect());
         chart
             .draw_series(std::iter::once(Polygon::new(
@@ -290,14 +361,14 @@ fn draw_view(
         arrow(&mut chart, r, BLACK.stroke_width(3), false)?;
     }
     for (i, f) in s.forces.iter().enumerate() {
-        arrow(&mut chart, f, colour(1 + i).stroke_width(4), false)?;
+        arrow(&mut chart, f, contact_colour(i).stroke_width(4), false)?;
     }
     for (i, p) in s.positions.iter().enumerate() {
         chart
             .draw_series(std::iter::once(Circle::new(
                 p2(p),
                 6,
-                colour(1 + i).filled(),
+                contact_colour(i).filled(),
             )))
             .map_err(err)?;
     }
@@ -315,6 +386,16 @@ fn draw_view(
             None => spots.push((q, vec![i])),
         }
     }
+    // Label boxes in data units (px scaled by the plotting area): each label tries directions
+    // around "away from the origin" and two distances, and takes the first place clear of every
+    // contact dot and earlier label.
+    let (pw, ph) = chart.plotting_area().dim_in_pixel();
+    let (sx, sy) = (
+        (x1 - x0) / f64::from(pw.max(1)),
+        (y1 - y0) / f64::from(ph.max(1)),
+    );
+    let dots: Vec<(f64, f64)> = s.positions.iter().map(p2).collect();
+    let mut taken: Vec<[f64; 4]> = Vec::new();
     for (q, ids) in spots {
         let (ox, oy) = (q.0 - c.0, q.1 - c.1);
         let l = ox.hypot(oy);
@@ -323,17 +404,46 @@ fn draw_view(
         } else {
             (ox / l, oy / l)
         };
-        let text: Vec<String> = ids.iter().map(|i| (i + 1).to_string()).collect();
-        let off = (x1 - x0) * (0.045 + 0.012 * (ids.len() - 1) as f64);
+        let text = ids
+            .iter()
+            .map(|i| (i + 1).to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let (w, hh) = ((11.0 * text.chars().count() as f64 + 4.0) * sx, 20.0 * sy);
+        let box_at = |(x, y): (f64, f64)| [x - w / 2.0, y - hh / 2.0, x + w / 2.0, y + hh / 2.0];
+        let clear = |b: &[f64; 4]| {
+            let dot = 9.0 * sx;
+            dots.iter().all(|d| {
+                d.0 + dot < b[0] || d.0 - dot > b[2] || d.1 + dot < b[1] || d.1 - dot > b[3]
+            }) && taken
+                .iter()
+                .all(|o| o[2] < b[0] || o[0] > b[2] || o[3] < b[1] || o[1] > b[3])
+        };
+        let base = 22.0 * sx + w / 2.0;
+        let mut choice = None;
+        'search: for dist in [1.0, 1.6, 2.4] {
+            for turn in [0.0f64, 0.5, -0.5, 1.0, -1.0, 1.6, -1.6, 2.4, -2.4, 3.14] {
+                let (cs, sn) = (turn.cos(), turn.sin());
+                let (dx, dy) = (ox * cs - oy * sn, ox * sn + oy * cs);
+                let at = (q.0 + dx * base * dist, q.1 + dy * base * dist * sy / sx);
+                let b = box_at(at);
+                if b[0] >= x0 && b[2] <= x1 && b[1] >= y0 && b[3] <= y1 && clear(&b) {
+                    choice = Some(at);
+                    break 'search;
+                }
+            }
+        }
+        let at = choice.unwrap_or((q.0 + ox * base, q.1 + oy * base * sy / sx));
+        taken.push(box_at(at));
         let col = if ids.len() == 1 {
-            colour(1 + ids[0])
+            contact_colour(ids[0])
         } else {
             RGBColor(40, 40, 40)
         };
         chart
             .draw_series(std::iter::once(Text::new(
-                text.join(", "),
-                (q.0 + ox * off, q.1 + oy * off),
+                text,
+                at,
                 font(22.0)
                     .color(&col)
                     .pos(Pos::new(HPos::Center, VPos::Center)),
@@ -341,6 +451,18 @@ fn draw_view(
             .map_err(err)?;
     }
     Ok(())
+}
+
+/// A tick label of an axis spanning `span`: the value rounded to a hundredth of the tick step,
+/// so that a tick at zero reads `0`, not the `6.9·10⁻¹⁸` of its floating-point sum.
+fn tick_label(t: f64, span: f64) -> String {
+    let unit = nice_step(span / 6.0) / 100.0;
+    let v = if unit > 0.0 && unit.is_finite() {
+        (t / unit).round() * unit
+    } else {
+        t
+    };
+    plain(if v.abs() < unit * 0.5 { 0.0 } else { v })
 }
 
 /// Ranges of the same scale on both axes and in every view (the plotting areas' width over
@@ -352,6 +474,9 @@ fn ranges(s: &Scene, aspect: f64) -> [((f64, f64), (f64, f64)); 3] {
     pts.extend(s.cones.iter().flatten().flatten().copied());
     pts.extend(s.forces.iter().map(|f| f.1));
     pts.extend(s.resultant.iter().map(|f| f.1));
+    if let Some(e) = s.shape.as_ref().map(shape_extent) {
+        pts.extend([e, -e]);
+    }
     let mut lo = Vector3::repeat(f64::INFINITY);
     let mut hi = Vector3::repeat(f64::NEG_INFINITY);
     for p in &pts {

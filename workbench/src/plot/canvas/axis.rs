@@ -189,7 +189,7 @@ pub(super) fn min_max(v: &[f64]) -> (f64, f64) {
 }
 
 /// 1, 2 or 5 × a power of ten, near `raw`.
-pub(super) fn nice_step(raw: f64) -> f64 {
+pub fn nice_step(raw: f64) -> f64 {
     if !(raw > 0.0) || !raw.is_finite() {
         return 1.0;
     }

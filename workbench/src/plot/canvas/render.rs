@@ -271,7 +271,9 @@ fn shape(
     match marker {
         Marker::Circle => area.draw(&Circle::new((x, y), (6 + g) as u32, c.filled())),
         // A ring's halo is a ring too: what lies under an open marker stays visible.
-        Marker::Ring if g > 0 => area.draw(&Circle::new((x, y), 6, c.stroke_width(2 + 2 * g as u32))),
+        Marker::Ring if g > 0 => {
+            area.draw(&Circle::new((x, y), 6, c.stroke_width(2 + 2 * g as u32)))
+        }
         Marker::Ring => area.draw(&Circle::new((x, y), 6, c.stroke_width(2))),
         Marker::Square => area.draw(&Rectangle::new(
             [(x - 6 - g, y - 6 - g), (x + 6 + g, y + 6 + g)],
@@ -535,10 +537,11 @@ pub(super) fn draw_panel(
             ];
             let fits = |(dx, dy): (i32, i32)| {
                 let b = [mx + dx, my + dy, mx + dx + w, my + dy + h];
-                let inside = b[0] >= xr.start && b[2] <= xr.end && b[1] >= yr.start && b[3] <= yr.end;
-                let clear_of_markers = markers.iter().all(|&(x, y)| {
-                    x + 8 < b[0] || x - 8 > b[2] || y + 8 < b[1] || y - 8 > b[3]
-                });
+                let inside =
+                    b[0] >= xr.start && b[2] <= xr.end && b[1] >= yr.start && b[3] <= yr.end;
+                let clear_of_markers = markers
+                    .iter()
+                    .all(|&(x, y)| x + 8 < b[0] || x - 8 > b[2] || y + 8 < b[1] || y - 8 > b[3]);
                 let clear_of_notes = placed
                     .iter()
                     .all(|o| o[2] < b[0] || o[0] > b[2] || o[3] < b[1] || o[1] > b[3]);

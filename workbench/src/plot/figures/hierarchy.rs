@@ -118,7 +118,11 @@ pub fn hierarchy_convergence(r: &Results) -> FigureOutcome {
             );
         }
         // The target ε of every own-answer build, as faint lines labelled at the right.
-        let mut targets: Vec<f64> = per_eps.iter().map(|o| o.0).filter(|e| e.is_finite()).collect();
+        let mut targets: Vec<f64> = per_eps
+            .iter()
+            .map(|o| o.0)
+            .filter(|e| e.is_finite())
+            .collect();
         targets.sort_by(f64::total_cmp);
         targets.dedup();
         for eps in targets {

@@ -208,7 +208,11 @@ pub fn measured(name: &str, r: &Results) -> Option<String> {
         "ray-shooting-convergence" => {
             let mut parts = Vec::new();
             for p in &fig.panels {
-                let tol = p.series.iter().find(|s| s.horizontal).map(|s| s.points[0].y);
+                let tol = p
+                    .series
+                    .iter()
+                    .find(|s| s.horizontal)
+                    .map(|s| s.points[0].y);
                 let mut line = Vec::new();
                 for s in p.series.iter().filter(|s| !s.horizontal) {
                     let (Some(first), Some(last)) = (s.points.first(), s.points.last()) else {
@@ -276,7 +280,12 @@ pub fn measured(name: &str, r: &Results) -> Option<String> {
                 .series
                 .iter()
                 .find(|s| s.horizontal)
-                .map(|s| format!(" The SOCP with exact cones: median {} µs.", g(s.points[0].y)))
+                .map(|s| {
+                    format!(
+                        " The SOCP with exact cones: median {} µs.",
+                        g(s.points[0].y)
+                    )
+                })
                 .unwrap_or_default();
             Some(format!(
                 "Medians over cold queries of every magnitude (errors over answered queries) — {}.{socp}",

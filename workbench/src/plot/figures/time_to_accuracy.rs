@@ -223,9 +223,8 @@ fn coinciding(panels: &[Panel], a: &str, b: &str) -> Vec<String> {
         };
         let (pa, pb) = (points(a), points(b));
         let near = pa.iter().any(|u| {
-            pb.iter().any(|v| {
-                (u.x / v.x).ln().abs() < 1.5f64.ln() && (u.y / v.y).log10().abs() < 1.0
-            })
+            pb.iter()
+                .any(|v| (u.x / v.x).ln().abs() < 1.5f64.ln() && (u.y / v.y).log10().abs() < 1.0)
         });
         if near {
             out.push(p.title.clone());
