@@ -408,12 +408,22 @@ pub(super) fn draw_panel(
             lower.push((x, lo));
         }
         if upper.len() >= 2 {
+            // A light fill with its edges traced in the series' colour: where bands overlap,
+            // each band's extent still reads.
+            for edge in [&upper, &lower] {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        edge.clone(),
+                        s.style.colour.mix(0.45).stroke_width(1),
+                    )))
+                    .map_err(err)?;
+            }
             lower.reverse();
             upper.extend(lower);
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     upper,
-                    s.style.colour.mix(0.18).filled(),
+                    s.style.colour.mix(0.12).filled(),
                 )))
                 .map_err(err)?;
         }
