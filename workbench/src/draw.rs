@@ -422,7 +422,18 @@ fn draw_view(
         let base = 22.0 * sx + w / 2.0;
         let mut choice = None;
         'search: for dist in [1.0, 1.6, 2.4] {
-            for turn in [0.0f64, 0.5, -0.5, 1.0, -1.0, 1.6, -1.6, 2.4, -2.4, 3.14] {
+            for turn in [
+                0.0f64,
+                0.5,
+                -0.5,
+                1.0,
+                -1.0,
+                1.6,
+                -1.6,
+                2.4,
+                -2.4,
+                std::f64::consts::PI,
+            ] {
                 let (cs, sn) = (turn.cos(), turn.sin());
                 let (dx, dy) = (ox * cs - oy * sn, ox * sn + oy * cs);
                 let at = (q.0 + dx * base * dist, q.1 + dy * base * dist * sy / sx);
