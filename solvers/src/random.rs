@@ -419,14 +419,28 @@ mod tests {
             Shape::Ellipsoid {
                 semi_axes: [1.0, 0.5, 0.25],
             },
+            Shape::PressedFromAbove { radius: 2.0 },
+            Shape::HeldFromBelow { radius: 2.0 },
+            Shape::Planar { radius: 2.0 },
         ] {
             for _ in 0..200 {
                 let (p, n) = shape.sample(&mut rng);
                 assert!((n.norm() - 1.0).abs() < 1e-12);
                 // Inward: moving along n from the surface point goes inside.
                 let inside = p + n * 1e-3;
+                // The caps lie within 35° of ±z, the equator in z = 0.
+                let cap = 35f64.to_radians().cos() - 1e-12;
                 let on_surface = match shape {
                     Shape::Sphere { radius } => (p.norm() - radius).abs() < 1e-12,
+                    Shape::PressedFromAbove { radius } => {
+                        (p.norm() - radius).abs() < 1e-12 && p.z / radius >= cap
+                    }
+                    Shape::HeldFromBelow { radius } => {
+                        (p.norm() - radius).abs() < 1e-12 && -p.z / radius >= cap
+                    }
+                    Shape::Planar { radius } => {
+                        (p.norm() - radius).abs() < 1e-12 && p.z.abs() < 1e-12
+                    }
                     Shape::Box { half_extents: h } => {
                         (0..3).any(|k| (p[k].abs() - h[k]).abs() < 1e-12)
                             && (0..3).all(|k| p[k].abs() <= h[k] + 1e-12)
@@ -448,7 +462,10 @@ mod tests {
                 };
                 assert!(on_surface, "{shape:?} {p}");
                 let strictly_inside = match shape {
-                    Shape::Sphere { radius } => inside.norm() < radius,
+                    Shape::Sphere { radius }
+                    | Shape::PressedFromAbove { radius }
+                    | Shape::HeldFromBelow { radius }
+                    | Shape::Planar { radius } => inside.norm() < radius,
                     Shape::Box { half_extents: h } => (0..3).all(|k| inside[k].abs() <= h[k]),
                     Shape::Cylinder {
                         radius,

@@ -200,15 +200,15 @@ fn solvers_for(
 ) -> Vec<(SolverKind, Box<dyn PreparedGrasp + Send>)> {
     SolverKind::ALL
         .iter()
-        .filter_map(|&kind| {
+        .map(|&kind| {
             let choice = SolverChoice::new(kind, &promise(kind).settings)
                 .unwrap_or_else(|e| panic!("{kind}: {e}"));
             assert_eq!(choice.kind(), kind);
             // Every method takes every grasp, force closure or not (no exception list).
-            match choice.prepare(grasp, magnitude) {
-                Ok(prepared) => Some((kind, prepared)),
-                Err(e) => panic!("{kind}: {e}"),
-            }
+            let prepared = choice
+                .prepare(grasp, magnitude)
+                .unwrap_or_else(|e| panic!("{kind}: {e}"));
+            (kind, prepared)
         })
         .collect()
 }

@@ -78,7 +78,11 @@ fn outline(shape: &Shape, h: usize, v: usize) -> Vec<(f64, f64)> {
     };
     let rect = |a: f64, b: f64| vec![(-a, -b), (a, -b), (a, b), (-a, b), (-a, -b)];
     match *shape {
-        Shape::Sphere { radius } => ellipse(radius, radius),
+        // The contact families on a sphere's cap or equator sit on the whole sphere.
+        Shape::Sphere { radius }
+        | Shape::PressedFromAbove { radius }
+        | Shape::HeldFromBelow { radius }
+        | Shape::Planar { radius } => ellipse(radius, radius),
         Shape::Ellipsoid { semi_axes: s } => ellipse(s[h], s[v]),
         Shape::Box { half_extents: e } => rect(e[h], e[v]),
         Shape::Cylinder {
@@ -98,7 +102,10 @@ fn outline(shape: &Shape, h: usize, v: usize) -> Vec<(f64, f64)> {
 /// The extreme points of `shape` along each axis (for the views' ranges).
 fn shape_extent(shape: &Shape) -> Vector3<f64> {
     match *shape {
-        Shape::Sphere { radius } => Vector3::repeat(radius),
+        Shape::Sphere { radius }
+        | Shape::PressedFromAbove { radius }
+        | Shape::HeldFromBelow { radius }
+        | Shape::Planar { radius } => Vector3::repeat(radius),
         Shape::Ellipsoid { semi_axes: s } | Shape::Box { half_extents: s } => Vector3::from(s),
         Shape::Cylinder {
             radius,

@@ -520,9 +520,11 @@ fn tick_value(s: &str) -> Option<f64> {
 /// of right-aligned labels at one x (same font size); a group is split where its values stop
 /// increasing (the next panel's axis). Each group: (value, position along the axis) pairs.
 fn axes(texts: &[TextBox]) -> Vec<(bool, Vec<(f64, f64)>)> {
+    /// Labels keyed by (font size, the position they line up on), as (value, position) pairs.
+    type Group = ((i64, i64), Vec<(f64, f64)>);
     let mut out = Vec::new();
     for horizontal in [true, false] {
-        let mut groups: Vec<((i64, i64), Vec<(f64, f64)>)> = Vec::new();
+        let mut groups: Vec<Group> = Vec::new();
         for t in texts {
             let Some(v) = tick_value(&t.text) else {
                 continue;

@@ -138,13 +138,20 @@ const ASSEMBLY_SHARE: f64 = 0.18;
 /// The twelve axis points `±e_k / σ*(±e_k)` (scaled coordinates), axis k's positive one first.
 type AxisPoints = [[f64; 6]; 12];
 
+/// The axis points and their forces (`m` per point): the start of a force-closure build.
+type AxisStart = (AxisPoints, Vec<[f64; 4]>);
+
+/// The simplex around an interior point (hull in `x − c`), its points' forces, the centre `c` and
+/// the simplex's vertices: the start of a cone build.
+type InteriorStart = (Hull, Vec<[f64; 4]>, [f64; 6], Vec<[f64; 6]>);
+
 /// Certified gap of the twelve axis points.
 const AXIS_TOLERANCE: f64 = 1e-9;
 
 /// The twelve points where the axis rays `±e_k` (scaled coordinates) leave `W` (axis k's positive
 /// point first) and their forces of σ = 1, `m` per point, from [`axis_shots`], which decides force
 /// closure on the way; `None` when the grasp is not force closure (or an axis was undecided).
-fn axis_points(set: &WrenchSet) -> Result<Option<(AxisPoints, Vec<[f64; 4]>)>, SolverError> {
+fn axis_points(set: &WrenchSet) -> Result<Option<AxisStart>, SolverError> {
     match axis_shots(set, AXIS_TOLERANCE)? {
         AxisShots::Closure { sigma, forces } => {
             let points = std::array::from_fn(|j| {
@@ -209,10 +216,7 @@ impl Centred {
 /// [`Hull::simplex`]). `None` when the support points span less than R⁶ (to [`FLAT`] of their
 /// spread): `W` then has no interior. Returns the hull (in `x − c`), the seven points' forces and
 /// the centre.
-fn interior(
-    set: &WrenchSet,
-    tolerances: HullTolerances,
-) -> Option<(Hull, Vec<[f64; 4]>, [f64; 6], Vec<[f64; 6]>)> {
+fn interior(set: &WrenchSet, tolerances: HullTolerances) -> Option<InteriorStart> {
     use rand::SeedableRng;
     let m = set.contact_count();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0xce47_e5ed);

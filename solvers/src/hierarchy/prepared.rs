@@ -160,7 +160,7 @@ impl Refinement {
         dual: &Wrench,
         facet_forces: &[[f64; 4]],
         cert: &Certified,
-        axes: newton::AxisForces<'_>,
+        axes: Option<newton::AxisForces<'_>>,
     ) -> Result<(f64, f64, usize), usize> {
         let set = oracle.as_wrench_set().ok_or(0usize)?;
         let normal = set.magnitude().is_normal();
@@ -180,7 +180,7 @@ impl Refinement {
         );
         let tolerance = self.settings.tolerance;
         let stop = newton::Stop {
-            axes: Some(axes),
+            axes,
             ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
         };
         let p = newton::polish(
@@ -271,14 +271,16 @@ impl HierarchyPrepared {
             }
             e => e,
         })?;
-        // The engine's polish cancels its residual with the hierarchy's ±axis answers.
+        // The engine's polish cancels its residual with the hierarchy's ±axis answers (a force
+        // closure hierarchy has them; a cone or engine hierarchy polishes without).
         let mut engine = Workspace::new(m);
-        let axes = hierarchy.axis_forces();
-        engine.set_axes(
-            hierarchy.wrench_set().fingerprint(),
-            axes.sigma,
-            axes.forces,
-        );
+        if let Some(axes) = hierarchy.axis_forces() {
+            engine.set_axes(
+                hierarchy.wrench_set().fingerprint(),
+                axes.sigma,
+                axes.forces,
+            );
+        }
         // Newton first from the facet where it pays (results/2026-12-17-speed): sum magnitudes,
         // whose roles the facet's forces name well, at tolerances where the engine would polish
         // anyway. At loose tolerances a few pivots are cheaper; for max magnitudes the roles at
