@@ -22,7 +22,7 @@
 //!   answer, and the in-place `solve_into`, which allocates nothing once its output has room.
 //!   Its settings are flat; [`RayShootingSettings::engine`] gives the engine's part.
 //! * [`engine::shoot`]: the engine itself, a free function over any
-//!   [`SupportOracle`](crate::SupportOracle) in scaled coordinates, with a borrowed
+//!   [`SupportOracle`] in scaled coordinates, with a borrowed
 //!   [`engine::Workspace`], an explicit [`engine::Start`] and an
 //!   [`engine::Observer`]; the polytope hierarchy refines its answers with it too.
 //!

@@ -29,7 +29,7 @@ use crate::oracle::WrenchSet;
 /// | `iteration-limit`, `stalled` | the best so far, if any | as reported | the best so far, if any |
 /// | `numerical-failure` | nothing to trust beyond `verify` | as reported | as reported |
 ///
-/// [`Solution::seal`] holds every solver to the first row: a `solved` answer whose certified gap
+/// `Solution::seal` holds every solver to the first row: a `solved` answer whose certified gap
 /// is not within its accuracy is reported `approximate` (with both bounds) instead.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -174,7 +174,7 @@ pub struct Solution {
     /// (`uᵀw = u_f·f + u_τ·τ`, torques about the grasp file's origin), of unit Euclidean length,
     /// with `h_W(u) ≈ 0 < uᵀd`: no force the contacts can apply has a positive component along
     /// it, and the wrench has. `u_f` is dimensionless, `u_τ` per grasp length unit. Normalised in
-    /// one place ([`Solution::seal`]), whichever solver found it.
+    /// one place (`Solution::seal`), whichever solver found it.
     pub certificate: Option<[f64; 6]>,
     /// For `infeasible`: the contact that comes closest to pushing along the certificate.
     pub closest_contact: Option<ClosestContact>,

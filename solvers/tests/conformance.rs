@@ -355,16 +355,27 @@ fn every_solver_conforms_on_the_same_seeded_queries() {
                 .filter_map(|(k, s)| s.lower_bound.map(|b| (k.name(), b)))
                 .chain(r.lower_bound.map(|b| ("reference", b)))
                 .collect();
+            // An upper bound is σ of forces in the cones to the method's accuracy: exactly for
+            // the engine's methods (to rounding), to 100τ for clarabel's interior-point forces
+            // (the status table's "within the accuracy"), so each is checked with its own slack.
             let uppers: Vec<(&str, f64)> = answers
                 .iter()
-                .filter_map(|(k, s)| s.upper_bound.map(|b| (k.name(), b)))
+                .filter_map(|(k, s)| {
+                    let slack = match k {
+                        SolverKind::Socp | SolverKind::LpInner | SolverKind::LpOuter => {
+                            s.accuracy.unwrap_or(BOUND_ROUNDING).max(BOUND_ROUNDING)
+                        }
+                        _ => BOUND_ROUNDING,
+                    };
+                    s.upper_bound.map(|b| (k.name(), b * (1.0 + slack)))
+                })
                 .collect();
             let by_value = |a: &&(&str, f64), b: &&(&str, f64)| a.1.total_cmp(&b.1);
             let (lo_name, max_lower) = *lowers.iter().max_by(by_value).expect("a lower bound");
             let (up_name, min_upper) = *uppers.iter().min_by(by_value).expect("an upper bound");
             check!(
                 failures,
-                max_lower <= min_upper * (1.0 + BOUND_ROUNDING),
+                max_lower <= min_upper,
                 "{what}: lower bound {max_lower} of {lo_name} > upper bound {min_upper} of \
                  {up_name}"
             );
