@@ -73,7 +73,7 @@ pub fn answered(status: RowStatus) -> bool {
 }
 
 /// What [`answered`] counts, for panel titles and captions.
-pub const ANSWERED: &str = "solved, approximate, relaxed or reduced accuracy";
+pub const ANSWERED: &str = "any status with a σ";
 
 /// Relative errors below this are drawn at it (a log axis has no zero).
 pub const ERROR_FLOOR: f64 = 1e-16;
