@@ -76,6 +76,26 @@ pub(crate) fn fnv1a(words: impl IntoIterator<Item = u64>) -> u64 {
     fnv1a_bytes(words.into_iter().flat_map(u64::to_le_bytes))
 }
 
+/// One contact's definition as 64-bit words (position, normal, tangent, μ, μ_s): what the wrench
+/// set's fingerprint and a saved hierarchy's grasp fingerprints hash.
+pub(crate) fn contact_words(c: &crate::model::Contact) -> [u64; 11] {
+    let (p, n, o) = (c.position(), c.normal(), c.tangent());
+    [
+        p.x,
+        p.y,
+        p.z,
+        n.x,
+        n.y,
+        n.z,
+        o.x,
+        o.y,
+        o.z,
+        c.mu(),
+        c.mu_spin(),
+    ]
+    .map(f64::to_bits)
+}
+
 /// FNV-1a, 64 bits, over bytes (a set's fingerprint hashes its definition's 64-bit words as
 /// their little-endian bytes): also the workbench's fingerprint of a dataset file. Identity, not
 /// security.
@@ -608,23 +628,7 @@ impl WrenchSet {
                 )
             })
             .collect();
-        let words = grasp.contacts().iter().flat_map(|c| {
-            let (p, n, o) = (c.position(), c.normal(), c.tangent());
-            [
-                p.x,
-                p.y,
-                p.z,
-                n.x,
-                n.y,
-                n.z,
-                o.x,
-                o.y,
-                o.z,
-                c.mu(),
-                c.mu_spin(),
-            ]
-            .map(f64::to_bits)
-        });
+        let words = grasp.contacts().iter().flat_map(contact_words);
         let fingerprint = fnv1a(
             [magnitude as u64, grasp.len() as u64]
                 .into_iter()

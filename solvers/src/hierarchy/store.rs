@@ -213,30 +213,15 @@ impl BuiltFor {
     }
 }
 
-/// One contact's definition as 64-bit words (position, normal, tangent, μ, μ_s), the words the
-/// wrench set's fingerprint hashes too.
-fn contact_words(c: &crate::model::Contact) -> [u64; 11] {
-    let (p, n, o) = (c.position(), c.normal(), c.tangent());
-    [
-        p.x,
-        p.y,
-        p.z,
-        n.x,
-        n.y,
-        n.z,
-        o.x,
-        o.y,
-        o.z,
-        c.mu(),
-        c.mu_spin(),
-    ]
-    .map(f64::to_bits)
-}
-
 /// FNV-1a of the grasp's contacts in order (no magnitude): equal for the same grasp file.
 pub fn grasp_fingerprint(grasp: &Grasp) -> u64 {
     crate::oracle::fnv1a(
-        std::iter::once(grasp.len() as u64).chain(grasp.contacts().iter().flat_map(contact_words)),
+        std::iter::once(grasp.len() as u64).chain(
+            grasp
+                .contacts()
+                .iter()
+                .flat_map(crate::oracle::contact_words),
+        ),
     )
 }
 
@@ -245,7 +230,7 @@ pub fn contact_set_fingerprint(grasp: &Grasp) -> u64 {
     let mut each: Vec<u64> = grasp
         .contacts()
         .iter()
-        .map(|c| crate::oracle::fnv1a(contact_words(c)))
+        .map(|c| crate::oracle::fnv1a(crate::oracle::contact_words(c)))
         .collect();
     each.sort_unstable();
     crate::oracle::fnv1a(std::iter::once(grasp.len() as u64).chain(each))
