@@ -13,30 +13,11 @@ pub(crate) struct Cholesky6 {
 
 impl Cholesky6 {
     /// `None` unless the 6×6 matrix (lower triangle `a[i][j]`, `j ≤ i`) is positive definite.
-    /// (The polish factors packed triangles, [`Cholesky6::factor_packed`]; this form is the
-    /// tests' reference.)
+    /// The full-size case of [`Cholesky6::factor_leading`], for the tests (the polish factors
+    /// packed triangles, [`Cholesky6::factor_packed`]).
     #[cfg(test)]
     pub(crate) fn factor(a: &[[f64; 6]; 6]) -> Option<Cholesky6> {
-        let mut l = [[0.0; 6]; 6];
-        for j in 0..6 {
-            let mut d = a[j][j];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0) {
-                return None;
-            }
-            let inv = 1.0 / d.sqrt();
-            l[j][j] = inv;
-            for i in j + 1..6 {
-                let mut s = a[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
-            }
-        }
-        Some(Cholesky6 { l })
+        Self::factor_leading(a, 6)
     }
 
     /// As [`Cholesky6::factor`], from a packed lower triangle (row-major, entry `(i, j ≤ i)` at
