@@ -2,8 +2,13 @@
 //! on one thread, interleaved, with every answer checked by `verify` and compared with the SOCP
 //! reference at tight tolerance.
 //!
-//! Queries are interleaved (each query runs every solver before the next query, starting from a
-//! different solver each time), so slow drifts of a shared machine hit all solvers alike. Times
+//! Queries are interleaved by default (each query runs every solver before the next query,
+//! starting from a different solver each time), so slow drifts of a shared machine hit all solvers
+//! alike — and every solver's caches hold what the others left, a query with cold caches: clarabel
+//! in the list evicts the hierarchy's facets between its calls. `--order blocked` runs each solver
+//! through all of a grasp's queries in turn (whose solver goes first rotating from grasp to grasp;
+//! a grasp's block is a few milliseconds, so drifts still hit all alike), the hot loop of a
+//! controller calling one solver; the two orders bracket what an embedding sees. Times
 //! are wall-clock around `solve_into` only (each solver answers into its own reused `Solution`, the
 //! in-place tier a control loop calls); preparation is timed separately per grasp. The summary
 //! reports medians and tail quantiles and each solver's median-time ratio to the first solver of
@@ -39,7 +44,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Deserializer, Serialize};
 
-use crate::cli::{BenchArgs, Format, ShapeArg};
+use crate::cli::{BenchArgs, Format, Order, ShapeArg};
 use crate::config::is_warm;
 use crate::reference::Reference;
 use crate::results::rows::{Mode, QueryKind, Row, TaskKey, by_name};
@@ -155,6 +160,9 @@ pub struct BenchSummary {
     /// Grasp draws the sampler rejected.
     #[serde(default)]
     pub rejected_draws: usize,
+    /// The order of the timed calls (`--order`); summaries before the flag were interleaved.
+    #[serde(default = "interleaved")]
+    pub order: Order,
     /// The reference.
     pub reference: ReferenceInfo,
     /// Per solver, in the order given.
@@ -188,6 +196,11 @@ pub struct ReferenceInfo {
     /// Queries the reference was solved for.
     #[serde(default)]
     pub judged: usize,
+}
+
+/// Summaries written before `--order` interleaved their calls.
+fn interleaved() -> Order {
+    Order::Interleaved
 }
 
 /// Summaries written before `--reference-every` judged every query.
@@ -316,10 +329,20 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             });
         }
         bar.set_message(format!("grasp {}/{}", g + 1, args.grasps));
-        for (j, d) in wrenches.iter().enumerate() {
+        // (query, solver) in the order the calls are timed.
+        let n = choices.len();
+        let calls: Vec<(usize, usize)> = match args.order {
+            Order::Interleaved => (0..wrenches.len())
+                .flat_map(|j| (0..n).map(move |r| (j, (j + r) % n)))
+                .collect(),
+            Order::Blocked => (0..n)
+                .flat_map(|r| (0..wrenches.len()).map(move |j| (j, (g + r) % n)))
+                .collect(),
+        };
+        for (call, &(j, k)) in calls.iter().enumerate() {
+            let d = &wrenches[j];
             let (sigma_star, outcome) = judgements[j];
-            for r in 0..choices.len() {
-                let k = (j + r) % choices.len();
+            {
                 let start = Instant::now();
                 let result = prepared[k].solve_into(d, &mut answers[k]);
                 let elapsed = start.elapsed();
@@ -384,7 +407,9 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     w.serialize(&row).map_err(|e| e.to_string())?;
                 }
             }
-            bar.inc(1);
+            if (call + 1) % n == 0 {
+                bar.inc(1);
+            }
         }
         if let Some(w) = raw.as_mut() {
             w.flush().map_err(|e| e.to_string())?;
@@ -414,6 +439,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         generators: args.settings.generators,
         trajectory_step: args.trajectory,
         rejected_draws,
+        order: args.order,
         reference: ReferenceInfo {
             solver: "socp".to_string(),
             tolerance: SocpSettings::REFERENCE_TOLERANCE,
@@ -484,7 +510,7 @@ fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
 
 fn text(r: &BenchSummary) -> String {
     let mut out = format!(
-        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected; reference socp @ {:e} {} ({} failures, {} outside ray-shooting's certified bounds)\n",
+        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected, calls {}; reference socp @ {:e} {} ({} failures, {} outside ray-shooting's certified bounds)\n",
         r.contacts,
         r.grasps,
         r.wrenches,
@@ -497,6 +523,7 @@ fn text(r: &BenchSummary) -> String {
         r.tolerance
             .map_or("default".to_string(), |t| format!("{t:e}")),
         r.rejected_draws,
+        r.order.name(),
         r.reference.tolerance,
         match r.reference.every {
             0 => "skipped (no accuracy columns; queries run without it between them)".to_string(),

@@ -241,6 +241,26 @@ impl ShapeArg {
     }
 }
 
+/// The order of `bench`'s timed calls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Order {
+    /// Every solver on a query before the next query (the solver to start rotates).
+    Interleaved,
+    /// Each solver on all of a grasp's queries in turn (the solver to start rotates per grasp).
+    Blocked,
+}
+
+impl Order {
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Order::Interleaved => "interleaved",
+            Order::Blocked => "blocked",
+        }
+    }
+}
+
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// Contacts per grasp.
@@ -280,6 +300,12 @@ pub struct BenchArgs {
     /// header says which. Queries without it run with warmer caches (see README, bench).
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub reference_every: usize,
+    /// Order of the timed calls: `interleaved` runs every solver on a query before the next
+    /// query (each solver's caches then hold what the others left: a query with cold caches);
+    /// `blocked` runs each solver through all of a grasp's queries in turn (the solvers' order
+    /// rotating from grasp to grasp: the hot loop of a controller that calls one solver).
+    #[arg(long, value_enum, default_value_t = Order::Interleaved)]
+    pub order: Order,
     /// Write one CSV row per solver and query to FILE as the run goes.
     #[arg(long, value_name = "FILE")]
     pub raw: Option<PathBuf>,

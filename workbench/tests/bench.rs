@@ -195,3 +195,85 @@ fn mine_iterations(rows: &[csv::StringRecord], col: &dyn Fn(&str) -> usize, solv
         .map(|r| r[col("iterations")].parse::<f64>().unwrap())
         .fold(0.0, f64::max)
 }
+
+/// `--order blocked` times the same calls as the default interleaving, in another order: the raw
+/// rows are the same answers (σ, status, iterations per solver and query), the calls of a grasp
+/// come solver by solver (the first solver rotating from grasp to grasp), and the summary says
+/// which order ran.
+#[test]
+fn blocked_order_gives_the_same_answers_in_solver_blocks() {
+    let dir = std::env::temp_dir().join(format!("graspbench-order-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |order: &str| {
+        let raw = dir.join(format!("{order}.csv"));
+        let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
+            .args([
+                "bench",
+                "--contacts",
+                "3",
+                "--grasps",
+                "3",
+                "--wrenches",
+                "4",
+                "--solvers",
+                "ray-shooting,hierarchy,lp-outer",
+                "--epsilon",
+                "0.3",
+                "--order",
+                order,
+                "--format",
+                "json",
+                "--raw",
+                raw.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(summary["order"], order);
+        let text = std::fs::read_to_string(&raw).unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let head = reader.headers().unwrap().clone();
+        let col = |name: &str| head.iter().position(|h| h == name).unwrap();
+        reader
+            .records()
+            .map(|r| {
+                let r = r.unwrap();
+                [
+                    r[col("task")].to_string(),
+                    r[col("query")].to_string(),
+                    r[col("solver")].to_string(),
+                    r[col("status")].to_string(),
+                    r[col("sigma")].to_string(),
+                    r[col("iterations")].to_string(),
+                ]
+            })
+            .collect::<Vec<_>>()
+    };
+    let interleaved = run("interleaved");
+    let blocked = run("blocked");
+    assert_eq!(interleaved.len(), 3 * 4 * 3);
+    // Interleaved: query by query, every solver on each.
+    for (i, row) in interleaved.iter().enumerate() {
+        assert_eq!(row[1], ((i / 3) % 4).to_string(), "{row:?}");
+    }
+    // Blocked: per grasp, three blocks of its four queries, one solver each, the first solver
+    // rotating with the grasp.
+    let solvers = ["ray-shooting", "hierarchy", "lp-outer"];
+    for (i, row) in blocked.iter().enumerate() {
+        let (grasp, block, query) = (i / 12, (i % 12) / 4, i % 4);
+        assert_eq!(row[0], grasp.to_string(), "{row:?}");
+        assert_eq!(row[1], query.to_string(), "{row:?}");
+        assert_eq!(row[2], solvers[(grasp + block) % 3], "{row:?}");
+    }
+    let mut a = interleaved.clone();
+    let mut b = blocked.clone();
+    a.sort();
+    b.sort();
+    assert_eq!(a, b, "the order of the calls changed an answer");
+    std::fs::remove_dir_all(&dir).ok();
+}
