@@ -163,6 +163,9 @@ pub struct BenchSummary {
     /// The order of the timed calls (`--order`); summaries before the flag were interleaved.
     #[serde(default = "interleaved")]
     pub order: Order,
+    /// Calls per timed query (`--repeat`), the fastest kept; 1 before the flag.
+    #[serde(default = "one")]
+    pub repeat: usize,
     /// The reference.
     pub reference: ReferenceInfo,
     /// Per solver, in the order given.
@@ -198,6 +201,11 @@ pub struct ReferenceInfo {
     pub judged: usize,
 }
 
+/// Summaries written before `--repeat` timed one call a query.
+fn one() -> usize {
+    1
+}
+
 /// Summaries written before `--order` interleaved their calls.
 fn interleaved() -> Order {
     Order::Interleaved
@@ -230,6 +238,15 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     }
     if args.grasps == 0 || args.wrenches == 0 {
         return Err("--grasps and --wrenches must be positive".into());
+    }
+    if !(1..=100).contains(&args.repeat) {
+        return Err(format!("--repeat must be in 1..=100, got {}", args.repeat));
+    }
+    if args.repeat > 1 && args.trajectory.is_some() {
+        return Err(
+            "--repeat cannot be used with --trajectory: a warm start would start from the query it repeats"
+                .into(),
+        );
     }
     let sampler = GraspSampler {
         shape: match args.shape {
@@ -343,9 +360,17 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             let d = &wrenches[j];
             let (sigma_star, outcome) = judgements[j];
             {
-                let start = Instant::now();
-                let result = prepared[k].solve_into(d, &mut answers[k]);
-                let elapsed = start.elapsed();
+                // The fastest of `repeat` calls (each answer overwrites the last, the same).
+                let mut elapsed = std::time::Duration::MAX;
+                let mut result = Ok(());
+                for _ in 0..args.repeat {
+                    let start = Instant::now();
+                    result = prepared[k].solve_into(d, &mut answers[k]);
+                    elapsed = elapsed.min(start.elapsed());
+                    if result.is_err() {
+                        break;
+                    }
+                }
                 let elapsed_us = elapsed.as_secs_f64() * 1e6;
                 result.map_err(|e| format!("{}: {e}", choices[k].0))?;
                 let sol = &answers[k];
@@ -440,6 +465,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         trajectory_step: args.trajectory,
         rejected_draws,
         order: args.order,
+        repeat: args.repeat,
         reference: ReferenceInfo {
             solver: "socp".to_string(),
             tolerance: SocpSettings::REFERENCE_TOLERANCE,
@@ -510,7 +536,7 @@ fn summarize(label: &str, s: &mut Samples) -> SolverSummary {
 
 fn text(r: &BenchSummary) -> String {
     let mut out = format!(
-        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected, calls {}; reference socp @ {:e} {} ({} failures, {} outside ray-shooting's certified bounds)\n",
+        "{} contacts, {} grasps × {} {}, {}, seed {}, tolerance {}, {} draws rejected, calls {}{}; reference socp @ {:e} {} ({} failures, {} outside ray-shooting's certified bounds)\n",
         r.contacts,
         r.grasps,
         r.wrenches,
@@ -524,6 +550,11 @@ fn text(r: &BenchSummary) -> String {
             .map_or("default".to_string(), |t| format!("{t:e}")),
         r.rejected_draws,
         r.order.name(),
+        if r.repeat > 1 {
+            format!(", each time the fastest of {} calls", r.repeat)
+        } else {
+            String::new()
+        },
         r.reference.tolerance,
         match r.reference.every {
             0 => "skipped (no accuracy columns; queries run without it between them)".to_string(),

@@ -306,6 +306,11 @@ pub struct BenchArgs {
     /// rotating from grasp to grasp: the hot loop of a controller that calls one solver).
     #[arg(long, value_enum, default_value_t = Order::Interleaved)]
     pub order: Order,
+    /// Time each call this many times back to back (1–100) and keep the fastest: the work's own
+    /// latency, without the preemptions of a shared machine (the repeats run with that query's
+    /// data in cache). Not with `--trajectory` (a warm start would start from the same query).
+    #[arg(long, value_name = "R", default_value_t = 1)]
+    pub repeat: usize,
     /// Write one CSV row per solver and query to FILE as the run goes.
     #[arg(long, value_name = "FILE")]
     pub raw: Option<PathBuf>,

@@ -199,13 +199,13 @@ fn mine_iterations(rows: &[csv::StringRecord], col: &dyn Fn(&str) -> usize, solv
 /// `--order blocked` times the same calls as the default interleaving, in another order: the raw
 /// rows are the same answers (σ, status, iterations per solver and query), the calls of a grasp
 /// come solver by solver (the first solver rotating from grasp to grasp), and the summary says
-/// which order ran.
+/// which order ran. `--repeat` keeps the answers too.
 #[test]
-fn blocked_order_gives_the_same_answers_in_solver_blocks() {
+fn blocked_order_and_repeats_give_the_same_answers() {
     let dir = std::env::temp_dir().join(format!("graspbench-order-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let run = |order: &str| {
-        let raw = dir.join(format!("{order}.csv"));
+    let run = |order: &str, repeat: &str| {
+        let raw = dir.join(format!("{order}-{repeat}.csv"));
         let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
             .args([
                 "bench",
@@ -221,6 +221,8 @@ fn blocked_order_gives_the_same_answers_in_solver_blocks() {
                 "0.3",
                 "--order",
                 order,
+                "--repeat",
+                repeat,
                 "--format",
                 "json",
                 "--raw",
@@ -235,6 +237,7 @@ fn blocked_order_gives_the_same_answers_in_solver_blocks() {
         );
         let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(summary["order"], order);
+        assert_eq!(summary["repeat"].to_string(), repeat);
         let text = std::fs::read_to_string(&raw).unwrap();
         let mut reader = csv::Reader::from_reader(text.as_bytes());
         let head = reader.headers().unwrap().clone();
@@ -254,8 +257,10 @@ fn blocked_order_gives_the_same_answers_in_solver_blocks() {
             })
             .collect::<Vec<_>>()
     };
-    let interleaved = run("interleaved");
-    let blocked = run("blocked");
+    let interleaved = run("interleaved", "1");
+    let blocked = run("blocked", "1");
+    // Repeated calls answer as one call does.
+    assert_eq!(run("blocked", "3"), blocked, "--repeat changed an answer");
     assert_eq!(interleaved.len(), 3 * 4 * 3);
     // Interleaved: query by query, every solver on each.
     for (i, row) in interleaved.iter().enumerate() {
