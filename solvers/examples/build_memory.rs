@@ -5,6 +5,11 @@
 //!
 //! With `--time`: the wall time of builds stopped by their time budget, against the budget
 //! (a measurement, not a test: it depends on the machine).
+//!
+//! With `--breakdown MAGNITUDE EPS[,EPS…]`: the benchmark's draw (`GraspSampler::default()`, seed
+//! 1, 20 grasps of 4 contacts) built at each ε — per grasp the live and created facets, vertices,
+//! retained bytes per live facet, the peak heap of the build, its wall time and why it stopped
+//! (`RAYON_NUM_THREADS` sets the build's threads).
 
 use grasp_solvers::Magnitude;
 use grasp_solvers::hierarchy::{HierarchySettings, build};
@@ -17,7 +22,41 @@ fn main() {
         ..Default::default()
     };
     let grasps = sampler.sample_many(3, 3).expect("grasps");
-    if std::env::args().any(|a| a == "--time") {
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(at) = args.iter().position(|a| a == "--breakdown") {
+        let magnitude: Magnitude = args[at + 1].parse().expect("magnitude");
+        let grasps = GraspSampler::default().sample_many(1, 20).expect("grasps");
+        println!(
+            "magnitude,epsilon,grasp,leaves,created,vertices,retained_b,b_per_leaf,peak_mib,build_ms,stop"
+        );
+        for eps in args[at + 2].split(',') {
+            let settings = HierarchySettings {
+                epsilon: Some(eps.parse().expect("epsilon")),
+                ..Default::default()
+            };
+            for (i, g) in grasps.iter().enumerate() {
+                let mut report = None;
+                let info = allocation_counter::measure(|| {
+                    let h = build(&g.grasp, magnitude, &settings).expect("builds");
+                    report = Some(h.report().clone());
+                });
+                let r = report.expect("built");
+                println!(
+                    "{magnitude},{eps},{i},{},{},{},{},{:.0},{:.2},{:.1},{:?}",
+                    r.facets,
+                    r.facets_created,
+                    r.vertices,
+                    r.memory_bytes,
+                    r.memory_bytes as f64 / r.facets as f64,
+                    info.bytes_max as f64 / (1 << 20) as f64,
+                    r.build_ms,
+                    r.stop
+                );
+            }
+        }
+        return;
+    }
+    if args.iter().any(|a| a == "--time") {
         println!("magnitude,budget_s,elapsed_over_budget,stop");
         for budget in [0.2, 1.0] {
             for magnitude in Magnitude::ALL {

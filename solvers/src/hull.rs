@@ -44,6 +44,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use nalgebra::{Matrix6, Vector6};
+use rayon::prelude::*;
 
 /// Index of a facet in [`Hull::facets`] (facets are never removed, only marked deleted).
 pub type FacetId = u32;
@@ -172,6 +173,52 @@ struct Staged {
     vertices: [u32; 6],
     neighbours: [FacetId; 6],
     normal: [f64; 6],
+}
+
+/// Below this many staged facets an insertion checks them on one thread (rayon's split costs
+/// more than it saves).
+const PARALLEL_STAGED: usize = 32;
+
+/// The hash of the ridge table: four vertex indices mixed by multiply–xorshift (the keys are
+/// small integers chosen by the build, not by an adversary, so the standard library's SipHash,
+/// which cost a fifth of the build, buys nothing here). Deterministic: the table is only
+/// looked up, never iterated.
+#[derive(Clone, Copy, Default)]
+struct RidgeHash;
+
+impl std::hash::BuildHasher for RidgeHash {
+    type Hasher = RidgeHasher;
+    fn build_hasher(&self) -> RidgeHasher {
+        RidgeHasher(0)
+    }
+}
+
+/// The state of [`RidgeHash`].
+struct RidgeHasher(u64);
+
+impl std::hash::Hasher for RidgeHasher {
+    fn finish(&self) -> u64 {
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^ (h >> 33)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(u64::from(x));
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(23) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
 }
 
 #[inline]
@@ -442,8 +489,8 @@ impl Hull {
         }
         // New–new adjacency: the ridge opposite vertex j (≠ p) of a new facet is named by its
         // four horizon vertices; each must be shared by exactly two new facets.
-        let mut ridges: HashMap<[u32; 4], (usize, usize)> =
-            HashMap::with_capacity(staged.len() * 3);
+        let mut ridges: HashMap<[u32; 4], (usize, usize), RidgeHash> =
+            HashMap::with_capacity_and_hasher(staged.len() * 3, RidgeHash);
         for s in 0..staged.len() {
             let vertices = staged[s].vertices;
             for j in 0..6 {
@@ -496,56 +543,74 @@ impl Hull {
         if count != staged.len() {
             return Err(Refusal::BadHorizon);
         }
-        // Planes, conditioning and distance from the origin.
+        // Planes, conditioning and distance from the origin, then local convexity: each new
+        // facet's checks read only the points, the kept facets and the staged vertices, so they
+        // run in parallel (rayon, [`PARALLEL_STAGED`] facets a task at least); the first failure
+        // in facet order — of the plane checks, then of the convexity checks — is the refusal,
+        // as in one sequential pass, so the outcome does not depend on the thread count.
         let mut points_with_p = std::mem::take(&mut self.points);
         points_with_p.push(*p);
-        let result = (|| {
+        let checked: Vec<Result<[f64; 6], (u8, Refusal)>> = {
             let max_norm = self.scale.max(norm(p));
-            for s in staged.iter_mut() {
+            let (points, facets, staged_ref) = (&points_with_p, &self.facets, &staged);
+            let tolerances = self.tolerances;
+            let check = |s: &Staged| -> Result<[f64; 6], (u8, Refusal)> {
+                let plane_error = |r| (0u8, r);
                 let (u, condition) =
-                    plane(&points_with_p, &s.vertices).ok_or(Refusal::IllConditioned)?;
-                if condition > self.tolerances.max_condition {
-                    return Err(Refusal::IllConditioned);
+                    plane(points, &s.vertices).ok_or(plane_error(Refusal::IllConditioned))?;
+                if condition > tolerances.max_condition {
+                    return Err(plane_error(Refusal::IllConditioned));
                 }
                 // Distance of uᵀx = 1 from the origin is 1/‖u‖.
-                if !(norm(&u) * max_norm * self.tolerances.min_plane_distance < 1.0) {
-                    return Err(Refusal::ThroughOrigin);
+                if !(norm(&u) * max_norm * tolerances.min_plane_distance < 1.0) {
+                    return Err(plane_error(Refusal::ThroughOrigin));
                 }
-                s.normal = u;
-            }
-            // Local convexity: the vertex opposite each ridge in the neighbour lies on the inner
-            // side of the new facet.
-            let convex = self.tolerances.convex;
-            for s in 0..staged.len() {
+                // Local convexity: the vertex opposite each ridge in the neighbour lies on the
+                // inner side of the new facet.
                 for j in 0..6 {
-                    let n = staged[s].neighbours[j];
-                    let opposite = if staged[s].vertices[j] == new_point {
-                        let facet = &self.facets[n as usize];
+                    let n = s.neighbours[j];
+                    let opposite = if s.vertices[j] == new_point {
+                        let facet = &facets[n as usize];
                         let slot = facet
                             .vertices
                             .iter()
-                            .position(|v| !staged[s].vertices.contains(v))
-                            .ok_or(Refusal::BadHorizon)?;
+                            .position(|v| !s.vertices.contains(v))
+                            .ok_or((1, Refusal::BadHorizon))?;
                         facet.vertices[slot]
                     } else {
-                        let other = &staged[n as usize];
+                        let other = &staged_ref[n as usize];
                         *other
                             .vertices
                             .iter()
-                            .find(|v| !staged[s].vertices.contains(v))
-                            .ok_or(Refusal::BadHorizon)?
+                            .find(|v| !s.vertices.contains(v))
+                            .ok_or((1, Refusal::BadHorizon))?
                     };
-                    let x = &points_with_p[opposite as usize];
-                    if !(dot(&staged[s].normal, x) <= 1.0 + convex) {
-                        return Err(Refusal::NotConvex);
+                    let x = &points[opposite as usize];
+                    if !(dot(&u, x) <= 1.0 + tolerances.convex) {
+                        return Err((1, Refusal::NotConvex));
                     }
                 }
-            }
-            Ok(())
-        })();
+                Ok(u)
+            };
+            staged
+                .par_iter()
+                .with_min_len(PARALLEL_STAGED)
+                .map(check)
+                .collect()
+        };
         points_with_p.pop();
         self.points = points_with_p;
-        result.map(|()| (deleted, staged))
+        let first_error = checked
+            .iter()
+            .filter_map(|r| r.err())
+            .min_by_key(|&(phase, _)| phase);
+        if let Some((_, refusal)) = first_error {
+            return Err(refusal);
+        }
+        for (s, u) in staged.iter_mut().zip(checked) {
+            s.normal = u.expect("no check failed");
+        }
+        Ok((deleted, staged))
     }
 
     fn commit(&mut self, p: [f64; 6], deleted: &[FacetId], staged: Vec<Staged>) -> u32 {

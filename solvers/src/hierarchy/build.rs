@@ -32,7 +32,9 @@ use std::time::Instant;
 use super::structure::{CONE_OFFSET, CONE_SCALE};
 use super::{BuildReport, BuildStop, BuildTraceRow, Hierarchy, HierarchySettings, Shape, Tables};
 use crate::closure::{AxisShots, axis_shots};
-use crate::hull::{FacetId, Hull, HullTolerances, Inserted, NONE, dot};
+use rayon::prelude::*;
+
+use crate::hull::{Facet, FacetId, Hull, HullTolerances, Inserted, NONE, dot};
 use crate::model::{Grasp, Magnitude, Wrench};
 use crate::oracle::{SupportOracle, SupportPoint, WrenchSet};
 use crate::sampling::unit_wrench;
@@ -409,26 +411,69 @@ pub fn build_observed(
         let queued = !through && b >= NEAR_ORIGIN;
         (u, queued, through, if through { e } else { e / b })
     };
-    for (id, f) in hull.facets().iter().enumerate() {
-        let (e, queued) = match centred.as_ref() {
-            None => (facet_gap(&set, &f.normal), true),
-            Some(c) => {
-                let (u, queued, through, e) = centred_gap(&set, c, &f.normal, &f.vertices);
-                normals.push(u);
-                cone.push(through);
-                unqueued.push(!queued);
-                (e, queued)
-            }
-        };
-        oracle_calls += 1;
-        gap.push(e);
-        if queued {
-            queue.push(Queued {
+    // Each new facet's gap (one oracle call) and, for a cone build, its query normal: computed
+    // in parallel over an insertion's new facets (rayon), collected in facet order, so that the
+    // hierarchy is the same whatever the thread count.
+    let probe = |set: &WrenchSet, c: Option<&Centred>, f: &Facet| match c {
+        None => NewFacet {
+            normal: None,
+            gap: facet_gap(set, &f.normal),
+            queued: true,
+            through: false,
+        },
+        Some(c) => {
+            let (u, queued, through, e) = centred_gap(set, c, &f.normal, &f.vertices);
+            NewFacet {
+                normal: Some(u),
                 gap: e,
-                facet: id as FacetId,
-            });
+                queued,
+                through,
+            }
         }
-    }
+    };
+    let mut new_facets: Vec<NewFacet> = Vec::new();
+    let mut record = |hull: &Hull,
+                      centred: Option<&Centred>,
+                      first: FacetId,
+                      count: u32,
+                      normals: &mut Vec<[f64; 6]>,
+                      cone: &mut Vec<bool>,
+                      unqueued: &mut Vec<bool>,
+                      gap: &mut Vec<f64>,
+                      queue: &mut BinaryHeap<Queued>| {
+        let facets = &hull.facets()[first as usize..(first + count) as usize];
+        facets
+            .par_iter()
+            .with_min_len(PARALLEL_FACETS)
+            .map(|f| probe(&set, centred, f))
+            .collect_into_vec(&mut new_facets);
+        for (id, n) in (first..).zip(&new_facets) {
+            if let Some(u) = n.normal {
+                normals.push(u);
+                cone.push(n.through);
+                unqueued.push(!n.queued);
+            }
+            gap.push(n.gap);
+            if n.queued {
+                queue.push(Queued {
+                    gap: n.gap,
+                    facet: id,
+                });
+            }
+        }
+        count as usize
+    };
+    oracle_calls += record(
+        &hull,
+        centred.as_ref(),
+        0,
+        hull.facets().len() as u32,
+        &mut normals,
+        &mut cone,
+        &mut unqueued,
+        &mut gap,
+        &mut queue,
+    );
     let mut probes = settings
         .trace_build
         .then(|| Probes::new(settings.probes, &hull, 0x5eed));
@@ -480,25 +525,17 @@ pub fn build_observed(
                     c.points.push(support.wrench.into());
                 }
                 let ins = hull.insertions()[k as usize];
-                for id in ins.first..ins.first + ins.created {
-                    let f = &hull.facets()[id as usize];
-                    let (e, queued) = match centred.as_ref() {
-                        None => (facet_gap(&set, &f.normal), true),
-                        Some(c) => {
-                            let (u, queued, through, e) =
-                                centred_gap(&set, c, &f.normal, &f.vertices);
-                            normals.push(u);
-                            cone.push(through);
-                            unqueued.push(!queued);
-                            (e, queued)
-                        }
-                    };
-                    oracle_calls += 1;
-                    gap.push(e);
-                    if queued {
-                        queue.push(Queued { gap: e, facet: id });
-                    }
-                }
+                oracle_calls += record(
+                    &hull,
+                    centred.as_ref(),
+                    ins.first,
+                    ins.created,
+                    &mut normals,
+                    &mut cone,
+                    &mut unqueued,
+                    &mut gap,
+                    &mut queue,
+                );
             }
             // Not beyond by more than the hull's tolerance: the gap is rounding; the facet
             // stays, out of the queue.
@@ -519,6 +556,10 @@ pub fn build_observed(
             });
         }
     };
+    // The queue (with its lazily deleted entries) is not part of the structure: freed before
+    // the structure is assembled, which lowers the build's peak.
+    drop(queue);
+    drop(new_facets);
     // Over the facets the build refines (for a cone: not those through or near the origin).
     let worst_gap = hull
         .facets()
@@ -578,10 +619,25 @@ pub fn build_observed(
 }
 
 /// What the finished structure will hold per live facet and per facet ever created, for the memory
-/// budget: the DAG (normal, deletion, leaf index) for every facet, the leaf tables for live ones.
+/// budget ([`Hierarchy::memory_bytes`]): the DAG (`f32` normal, deletion, leaf index: 32 bytes) for
+/// every facet, the leaf tables (exact normal 48, walk node 64, vertices 24, inverse 288, gap 8,
+/// cone flag 1: 433 bytes) for live ones, and the points with their forces.
 fn estimated_memory(hull: &Hull, m: usize) -> usize {
-    let all = hull.facets().len() * (48 + 4 + 4 + 8);
-    let leaves = hull.live_count() * (48 + 24 + 24 + 288 + 8);
+    let all = hull.facets().len() * (24 + 4 + 4);
+    let leaves = hull.live_count() * (48 + 64 + 24 + 288 + 8 + 1);
     let points = hull.points().len() * (48 + 32 * m);
     all + leaves + points
 }
+
+/// What [`build_observed`] records of a new facet: its gap, whether it is queued, and for a cone
+/// build its query normal and whether it passes through the origin.
+struct NewFacet {
+    normal: Option<[f64; 6]>,
+    gap: f64,
+    queued: bool,
+    through: bool,
+}
+
+/// Below this many new facets an insertion's probes run on one thread (rayon's split costs more
+/// than it saves).
+const PARALLEL_FACETS: usize = 32;

@@ -189,9 +189,11 @@ impl Hierarchy {
 
     /// The paper's descent: from the roots, the best child at every level, to a leaf.
     pub fn descend(&self, d: &ScaledWrench, visited: &mut u32) -> u32 {
-        let mut best = (0u32, f64::NEG_INFINITY);
+        // The DAG's normals are `f32` (the finish after the descent re-checks with exact data).
+        let d = &d.map(|x| x as f32);
+        let mut best = (0u32, f32::NEG_INFINITY);
         for id in 0..self.roots {
-            let g = dot(&self.facet_normals[id as usize], d);
+            let g = dot32(&self.facet_normals[id as usize], d);
             if g > best.1 {
                 best = (id, g);
             }
@@ -204,9 +206,9 @@ impl Hierarchy {
                 return self.leaf_of[facet as usize];
             }
             let (first, count) = self.children[k as usize];
-            let mut best = (first, f64::NEG_INFINITY);
+            let mut best = (first, f32::NEG_INFINITY);
             for id in first..first + count {
-                let g = dot(&self.facet_normals[id as usize], d);
+                let g = dot32(&self.facet_normals[id as usize], d);
                 if g > best.1 {
                     best = (id, g);
                 }

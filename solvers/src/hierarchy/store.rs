@@ -365,8 +365,15 @@ impl Hierarchy {
             f.iter().for_each(|v| p.f64(*v));
         }
         p.u64(self.facet_normals.len() as u64);
-        for (u, k) in self.facet_normals.iter().zip(&self.deleted_by) {
-            u.iter().for_each(|v| p.f64(*v));
+        // A leaf's normal exactly (the loader takes the leaves' normals from this table); a
+        // deleted facet's as the descent holds it (`f32`), so that a loaded structure is the saved one.
+        for (id, (u, k)) in self.facet_normals.iter().zip(&self.deleted_by).enumerate() {
+            match self.leaf_of[id] {
+                super::NONE => u.iter().for_each(|v| p.f64(f64::from(*v))),
+                leaf => self.leaf_normals[leaf as usize]
+                    .iter()
+                    .for_each(|v| p.f64(*v)),
+            }
             p.u32(*k);
         }
         p.u64(self.children.len() as u64);

@@ -81,8 +81,10 @@ pub struct Hierarchy {
     /// Vertices (scaled wrenches) and their forces, `m` per vertex.
     pub(super) points: Vec<[f64; 6]>,
     pub(super) forces: Vec<[f64; 4]>,
-    /// Every facet's normal and the insertion that deleted it.
-    pub(super) facet_normals: Vec<[f64; 6]>,
+    /// Every facet's normal rounded to `f32` (only the descent reads them, to compare `uᵀd`
+    /// among siblings; the plateau-aware finish and the certificate use the leaves' exact normals
+    /// and inverses) and the insertion that deleted it.
+    pub(super) facet_normals: Vec<[f32; 6]>,
     pub(super) deleted_by: Vec<u32>,
     /// Per insertion, the first facet it created and how many.
     pub(super) children: Vec<(u32, u32)>,
@@ -160,18 +162,23 @@ impl Hierarchy {
                 }
             })
             .collect();
+        let deleted_by = facets.iter().map(|f| f.deleted_by).collect();
+        let children = hull
+            .insertions()
+            .iter()
+            .map(|i| (i.first, i.created))
+            .collect();
+        // The hull (every facet's vertices, neighbours and exact normal) is not kept: freed
+        // before the tables are derived, which lowers the build's peak.
+        drop((hull, live, leaf_of, gap, cone));
         Hierarchy::from_tables(Tables {
             set,
             settings,
             points,
             forces,
             facet_normals: normals,
-            deleted_by: facets.iter().map(|f| f.deleted_by).collect(),
-            children: hull
-                .insertions()
-                .iter()
-                .map(|i| (i.first, i.created))
-                .collect(),
+            deleted_by,
+            children,
             roots,
             leaves,
             report,
@@ -208,7 +215,7 @@ impl Hierarchy {
                 settings,
                 points,
                 forces,
-                facet_normals,
+                facet_normals: Vec::new(),
                 deleted_by,
                 children,
                 roots: 0,
@@ -328,6 +335,8 @@ impl Hierarchy {
             leaf_cone.push(cone);
         }
         let has_cone = leaf_cone.iter().any(|&c| c);
+        // The descent's normals in `f32` (the leaves keep theirs exact in `leaf_normals`).
+        let facet_normals = facet_normals.iter().map(|u| u.map(|x| x as f32)).collect();
         let mut hierarchy = Hierarchy {
             set,
             settings,
@@ -423,7 +432,7 @@ impl Hierarchy {
         use std::mem::size_of;
         self.points.capacity() * size_of::<[f64; 6]>()
             + self.forces.capacity() * size_of::<[f64; 4]>()
-            + self.facet_normals.capacity() * size_of::<[f64; 6]>()
+            + self.facet_normals.capacity() * size_of::<[f32; 6]>()
             + self.deleted_by.capacity() * 4
             + self.children.capacity() * 8
             + self.leaf_of.capacity() * 4
