@@ -492,20 +492,23 @@ impl Hull {
         let mut ridges: HashMap<[u32; 4], (usize, usize), RidgeHash> =
             HashMap::with_capacity_and_hasher(staged.len() * 3, RidgeHash);
         for s in 0..staged.len() {
-            let vertices = staged[s].vertices;
-            for j in 0..6 {
-                if vertices[j] == new_point {
-                    continue;
+            // The five horizon vertices (all but p) with their slots, sorted once: the ridge
+            // opposite each of them is the other four, already in order.
+            let mut horizon = [(0u32, 0usize); 5];
+            let mut q = 0;
+            for (i, &v) in staged[s].vertices.iter().enumerate() {
+                if v != new_point {
+                    *horizon.get_mut(q).ok_or(Refusal::BadHorizon)? = (v, i);
+                    q += 1;
                 }
+            }
+            horizon.sort_unstable();
+            for r in 0..5 {
+                let j = horizon[r].1;
                 let mut key = [0u32; 4];
-                let mut q = 0;
-                for (i, &v) in vertices.iter().enumerate() {
-                    if i != j && v != new_point {
-                        key[q] = v;
-                        q += 1;
-                    }
+                for (k, slot) in (0..5).filter(|&k| k != r).zip(key.iter_mut()) {
+                    *slot = horizon[k].0;
                 }
-                key.sort_unstable();
                 match ridges.remove(&key) {
                     Some((t, i)) => {
                         if staged[t].neighbours[i] != NONE || staged[s].neighbours[j] != NONE {
