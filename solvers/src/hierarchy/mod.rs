@@ -99,8 +99,9 @@ pub struct HierarchySettings {
     /// Budget: live facets.
     pub max_facets: usize,
     /// Budget: bytes the prepared structure retains ([`Hierarchy::memory_bytes`]). The build's
-    /// transient heap peak is higher: measured at 2.1–3.0× this budget (4-contact sphere grasps,
-    /// budgets of 4–64 MiB, `examples/build_memory.rs`).
+    /// transient heap peak is higher: measured at 1.4–2.8× this budget, median 1.5× (4-contact
+    /// sphere grasps, budgets of 4–64 MiB, `examples/build_memory.rs`; 2.1–3.0× before the hull
+    /// was freed ahead of the leaf tables, `results/2026-12-17-build/`).
     ///
     /// The facet budget stops the build before an insertion that could cross it (judged by the
     /// largest net growth of an insertion so far), so a build ends at most about 1% above it.
@@ -156,9 +157,18 @@ impl Default for HierarchySettings {
 
 impl HierarchySettings {
     /// Default ε of the sum magnitudes.
+    ///
+    /// Chosen by measurement (issue 17, `results/2026-12-17-build/`, 20 4-contact grasps): a finer
+    /// ε saves refinement pivots, which pays in-process with hot caches (at 1e-2 ray shooting over
+    /// the hierarchy 1.8× at 0.1, 2.2× at 0.03, 2.5× at 0.02) but not in `graspbench bench`, where
+    /// the reference solved between queries evicts the tables and the larger tables cost more
+    /// misses than the pivots saved (1.15–1.26× at 1e-2 for every ε from 0.1 to 0.02, at 1e-6
+    /// 1.32–1.39× at 0.1 against 1.17–1.25× at 0.03–0.02), for 10–30× the build time and memory.
     pub const SUM_EPSILON: f64 = 0.1;
     /// Default ε of the max magnitudes, whose Minkowski-sum sets need about ten times the facets
     /// of the sum magnitudes' for the same ε (the budgets of a 4-contact grasp are met at 0.25).
+    /// A finer ε is no faster here even in-process (0.15: 68k leaves, 8–9 pivots instead of 10,
+    /// and slower in `graspbench bench`: `results/2026-12-17-build/`).
     pub const MAX_EPSILON: f64 = 0.25;
 
     /// The target gap of a build under `magnitude`: `epsilon`, or the magnitude's default.
