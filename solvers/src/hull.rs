@@ -175,8 +175,9 @@ struct Staged {
     normal: [f64; 6],
 }
 
-/// Below this many staged facets an insertion checks them on one thread (rayon's split costs
-/// more than it saves).
+/// The fewest staged facets a rayon task checks; an insertion with fewer than twice this many
+/// (or a pool of one thread) checks them on the calling thread, where rayon's hand-off would cost
+/// more than it saves.
 const PARALLEL_STAGED: usize = 32;
 
 /// The hash of the ridge table: four vertex indices mixed by multiply–xorshift (the keys are
@@ -595,11 +596,17 @@ impl Hull {
                 }
                 Ok(u)
             };
-            staged
-                .par_iter()
-                .with_min_len(PARALLEL_STAGED)
-                .map(check)
-                .collect()
+            // rayon hands work from outside its pool to a worker and waits (tens of µs under
+            // load): only insertions large enough to split go there.
+            if staged.len() >= 2 * PARALLEL_STAGED && rayon::current_num_threads() > 1 {
+                staged
+                    .par_iter()
+                    .with_min_len(PARALLEL_STAGED)
+                    .map(check)
+                    .collect()
+            } else {
+                staged.iter().map(check).collect()
+            }
         };
         points_with_p.pop();
         self.points = points_with_p;

@@ -442,11 +442,17 @@ pub fn build_observed(
                       gap: &mut Vec<f64>,
                       queue: &mut BinaryHeap<Queued>| {
         let facets = &hull.facets()[first as usize..(first + count) as usize];
-        facets
-            .par_iter()
-            .with_min_len(PARALLEL_FACETS)
-            .map(|f| probe(&set, centred, f))
-            .collect_into_vec(&mut new_facets);
+        // As in the hull: only insertions large enough to split are handed to rayon's pool.
+        if facets.len() >= 2 * PARALLEL_FACETS && rayon::current_num_threads() > 1 {
+            facets
+                .par_iter()
+                .with_min_len(PARALLEL_FACETS)
+                .map(|f| probe(&set, centred, f))
+                .collect_into_vec(&mut new_facets);
+        } else {
+            new_facets.clear();
+            new_facets.extend(facets.iter().map(|f| probe(&set, centred, f)));
+        }
         for (id, n) in (first..).zip(&new_facets) {
             if let Some(u) = n.normal {
                 normals.push(u);
@@ -638,6 +644,7 @@ struct NewFacet {
     through: bool,
 }
 
-/// Below this many new facets an insertion's probes run on one thread (rayon's split costs more
-/// than it saves).
+/// The fewest new facets a rayon task probes; an insertion with fewer than twice this many (or
+/// a pool of one thread) probes them on the calling thread, where rayon's hand-off would cost
+/// more than it saves.
 const PARALLEL_FACETS: usize = 32;
