@@ -6,7 +6,7 @@
 # solvers/examples/build_memory.rs (the --breakdown mode), built in a temporary worktree.
 set -euo pipefail
 out=results/2026-12-17-build
-here=$(pwd)
+
 cargo build --release -p grasp-solvers --example build_memory --example hierarchy_profile
 cargo build --release -p grasp-workbench
 cp target/release/examples/build_memory /tmp/bm_after
@@ -15,9 +15,9 @@ cp target/release/graspbench /tmp/gb_after
 if [ ! -x /tmp/bm_before ]; then
   git worktree add --detach /tmp/build-before b2eb9d5
   cp solvers/examples/build_memory.rs /tmp/build-before/solvers/examples/
-  (cd /tmp/build-before && CARGO_TARGET_DIR="$here/target-before" \
+  (cd /tmp/build-before && CARGO_TARGET_DIR=/tmp/target-before \
      cargo build --release -p grasp-solvers --example build_memory)
-  cp target-before/release/examples/build_memory /tmp/bm_before
+  cp /tmp/target-before/release/examples/build_memory /tmp/bm_before
 fi
 
 # 1. Per grasp of the benchmark's draw (seed 1, 20 × 4 contacts, normal-sum): leaves, facets
@@ -31,9 +31,13 @@ for r in 1 2 3; do
   done
 done
 # CPU time of one round on one thread (less sensitive to other load than the wall time).
-for v in before after; do
-  RAYON_NUM_THREADS=1 perf stat -x, -e task-clock,instructions:u /tmp/bm_$v --breakdown normal-sum 0.1,0.03 \
-    2>> $out/cpu_$v.txt > /dev/null || true
+: > $out/cpu_1thread.txt
+for r in 1 2 3; do
+  for v in before after; do
+    echo "== $v round $r" >> $out/cpu_1thread.txt
+    RAYON_NUM_THREADS=1 perf stat -x, -e task-clock /tmp/bm_$v --breakdown normal-sum 0.1,0.03 \
+      2>> $out/cpu_1thread.txt > /dev/null || true
+  done
 done
 python3 $out/summarize.py $out/breakdown.csv > $out/breakdown_summary.txt
 

@@ -19,3 +19,12 @@ for (eps, v), rs in sorted(by.items()):
     lv = [int(r["leaves"]) for r in rs]
     print(f"{eps:7} {v:8} {len(rounds):6}  {' '.join(f'{m:.0f}' for m in ms):26}  "
           f"{st.median(bl):.0f}/{max(bl):.0f}  {st.median(pk):.1f}/{max(pk):.1f}  {st.median(lv):.0f}")
+
+total = collections.defaultdict(float)
+for r in rows:
+    total[(r["epsilon"], r["variant"], r["round"])] += float(r["build_ms"])
+print("\ntotal build seconds over the 20 grasps, per round")
+for eps in sorted({r["epsilon"] for r in rows}, key=float, reverse=True):
+    for v in ["before", "after1", "after2"]:
+        rounds = sorted({k[2] for k in total if k[0] == eps and k[1] == v})
+        print(eps, v, " ".join(f"{total[(eps, v, k)] / 1e3:.2f}" for k in rounds))

@@ -32,7 +32,9 @@
 //!   hold the opposite vertex of each of its neighbours on its inner side (local convexity at
 //!   every new ridge), each new ridge must be shared by exactly two new facets, and the new facets
 //!   must form one connected fan. A failed check retries with a coarser coplanarity tolerance and
-//!   is otherwise refused ([`Inserted::Refused`]), leaving the hull as it was;
+//!   is otherwise refused ([`Inserted::Refused`]), leaving the hull as it was. The per-facet checks
+//!   (plane, conditioning, distance, convexity) of a large insertion run in parallel (rayon); the
+//!   first failure in facet order is the refusal, so the outcome is the same on any thread count;
 //! * [`Hull::check`] verifies the invariants from scratch (every ridge shared by exactly two live
 //!   facets, every point on the inner side of every live facet, vertices on their facets' planes,
 //!   the origin strictly inside) and is run after every insertion in the tests.

@@ -24,6 +24,12 @@
 //! `σ_up = u_Fᵀd` with feasible forces, and `u_F / h_W(u_F)` certifies `σ_lo = u_Fᵀd / h_W(u_F)`, so
 //! `σ_up/σ_lo − 1 = e_F`. The loop refines the facet with the largest `e_F` first (a max-heap with
 //! lazy deletion), so ε is the worst gap of the result when the build reaches its target.
+//!
+//! The gaps of an insertion's new facets (one oracle call each) are computed in parallel with
+//! rayon when there are enough of them, and recorded in facet order: the hierarchy is the same
+//! whatever the thread count (`tests/build_threads.rs`). The finished structure keeps per leaf
+//! what the query reads and per facet ever created only the descent's `f32` normal, deletion and
+//! leaf index (docs/method.md §7.6).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
