@@ -58,9 +58,11 @@ fn main() {
     };
     // `NEWTON_BELOW`: the tolerance below which the refinement polishes (and, for the sum
     // magnitudes, starts with Newton from the facet); how the choice per tolerance is measured.
+    // `REFINE`: the refinement's path (auto, pivots, newton-facet, newton-model).
     let settings = HierarchySettings {
         newton_below: std::env::var("NEWTON_BELOW")
             .map_or(settings.newton_below, |s| s.parse().expect("newton_below")),
+        refine: std::env::var("REFINE").map_or(settings.refine, |s| s.parse().expect("refine")),
         ..settings
     };
     let mut t_rs = vec![];
@@ -74,6 +76,9 @@ fn main() {
     let mut facets = vec![];
     let mut build_ms = vec![];
     let mut memory = vec![];
+    let mut model_ms = vec![];
+    let mut model_mib = vec![];
+    let mut modelled = vec![];
     let mut counters = grasp_solvers::hierarchy::QueryCounters::default();
     let mut worst_resid: f64 = 0.0;
     let (mut up_err, mut lo_err) = (vec![], vec![]);
@@ -82,6 +87,9 @@ fn main() {
         build_ms.push(h.report().build_ms);
         memory.push(h.report().memory_bytes as f64 / (1 << 20) as f64);
         facets.push(h.leaf_count() as f64);
+        model_ms.push(h.dual_model().compute_ms());
+        model_mib.push(h.dual_model().memory_bytes() as f64 / (1 << 20) as f64);
+        modelled.push(h.dual_model().modelled() as f64 / h.leaf_count() as f64);
         let mut rs = RayShooting::new(RayShootingSettings {
             tolerance,
             ..Default::default()
@@ -178,6 +186,7 @@ fn main() {
         counters.queries += c.queries;
         counters.newton += c.newton;
         counters.pivots += c.pivots;
+        counters.newton_failed += c.newton_failed;
         counters.plateau += c.plateau;
         counters.scans += c.scans;
         counters.fallbacks += c.fallbacks;
@@ -200,6 +209,14 @@ fn main() {
         if hot { " (hot)" } else { "" },
         median(&mut facets),
         median(&mut build_ms)
+    );
+    println!(
+        "refine {}: dual model {:.1} ms (median, max {:.1}), {:.2} MiB (median), leaves modelled {:.2}",
+        settings.refine,
+        median(&mut model_ms.clone()),
+        model_ms.iter().copied().fold(0.0, f64::max),
+        median(&mut model_mib),
+        median(&mut modelled)
     );
     println!(
         "ray-shooting  med {:.2} us  p99 {:.2}",

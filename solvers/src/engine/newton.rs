@@ -296,42 +296,7 @@ pub fn polish<O: SupportOracle + ?Sized>(
 ) -> Option<Polished> {
     let set = oracle.as_wrench_set()?;
     let sum = set.magnitude().is_sum();
-    let mut mu = Vector6::zeros();
-    let mut target = [1.0; 6];
-    let mut groups = 0;
-    if !sum {
-        // Group 0: the contacts at the maximal magnitude, sharing σ and Σ h_i = 1.
-        mu[0] = sigma;
-        groups = 1;
-    }
-    for (slot, role) in ws.group.iter_mut().zip(roles) {
-        *slot = match *role {
-            ContactRole::Idle => usize::MAX,
-            ContactRole::AtMaximum if !sum => 0,
-            ContactRole::Active { multiplier } if sum => {
-                if groups == 6 {
-                    return None;
-                }
-                mu[groups] = multiplier;
-                groups += 1;
-                groups - 1
-            }
-            ContactRole::BelowMaximum { multiplier } if !sum => {
-                if groups == 6 {
-                    return None;
-                }
-                mu[groups] = multiplier;
-                target[groups] = 0.0;
-                groups += 1;
-                groups - 1
-            }
-            // A role of the other kind of magnitude: the start does not fit this set.
-            _ => return None,
-        };
-    }
-    if groups == 0 || (!sum && !ws.group.contains(&0)) {
-        return None;
-    }
+    let (mut mu, mut target, mut groups) = assign_groups(sum, roles, sigma, &mut ws.group)?;
     let mut u = *u0;
     let (mut steps, mut halvings) = (0, 0);
     let mut accepted: Option<Accepted> = None;
@@ -441,6 +406,115 @@ pub fn polish<O: SupportOracle + ?Sized>(
         out.sigma = Some(assemble(set, &mu, ws));
     }
     Some(out)
+}
+
+/// The groups of `roles` (see [`polish`]) into `group` (one per contact, `usize::MAX` for an
+/// idle one): the initial multipliers, each group's target value of `Σ_{i∈k} h_i` and the group
+/// count; `None` when the roles do not fit the magnitude or name nothing.
+fn assign_groups(
+    sum: bool,
+    roles: &[ContactRole],
+    sigma: f64,
+    group: &mut [usize],
+) -> Option<(Vector6<f64>, [f64; 6], usize)> {
+    let mut mu = Vector6::zeros();
+    let mut target = [1.0; 6];
+    let mut groups = 0;
+    if !sum {
+        // Group 0: the contacts at the maximal magnitude, sharing σ and Σ h_i = 1.
+        mu[0] = sigma;
+        groups = 1;
+    }
+    for (slot, role) in group.iter_mut().zip(roles) {
+        *slot = match *role {
+            ContactRole::Idle => usize::MAX,
+            ContactRole::AtMaximum if !sum => 0,
+            ContactRole::Active { multiplier } if sum => {
+                if groups == 6 {
+                    return None;
+                }
+                mu[groups] = multiplier;
+                groups += 1;
+                groups - 1
+            }
+            ContactRole::BelowMaximum { multiplier } if !sum => {
+                if groups == 6 {
+                    return None;
+                }
+                mu[groups] = multiplier;
+                target[groups] = 0.0;
+                groups += 1;
+                groups - 1
+            }
+            // A role of the other kind of magnitude: the start does not fit this set.
+            _ => return None,
+        };
+    }
+    if groups == 0 || (!sum && !group.contains(&0)) {
+        return None;
+    }
+    Some((mu, target, groups))
+}
+
+/// First derivatives of the optimum of the dual KKT system in `d` (the implicit function
+/// theorem): at a solution `(u*, μ*)` of `F(u, μ; d) = 0` (the system of the module docs),
+/// `∂F/∂(u, μ) = [A G; Gᵀ 0]` and `∂F/∂d = [−I; 0]`, so `∂(u*, μ*)/∂d_j` solves
+/// `[A G; Gᵀ 0] x = [e_j; 0]` — six solves with the Newton step's factorization.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensitivity {
+    /// The multipliers at the optimum, one per group (group 0 is σ for the max magnitudes).
+    pub mu: [f64; 6],
+    /// Groups in use.
+    pub groups: usize,
+    /// `∂u*/∂d_j`, column `j` (`du[j][r] = ∂u*_r/∂d_j`).
+    pub du: [[f64; 6]; 6],
+    /// `∂μ*_k/∂d_j` at `dmu[j][k]`.
+    pub dmu: [[f64; 6]; 6],
+}
+
+/// [`Sensitivity`] of the optimum of `d` at the dual point `u` (a converged polish's, `h_W(u) = 1`)
+/// with the active structure `roles` and σ `sigma`, the multipliers the roles carry (for a
+/// converged answer, each contact's magnitude); the group of each contact into `group` (as
+/// [`polish`] numbers them). `None` at a kink, when the roles do not fit, or when the system is
+/// degenerate or its residual at `u` is not small (`u` is not the optimum these roles describe).
+pub fn sensitivity(
+    set: &crate::oracle::WrenchSet,
+    d: &Wrench,
+    u: &Wrench,
+    roles: &[ContactRole],
+    sigma: f64,
+    ws: &mut Workspace,
+) -> Option<Sensitivity> {
+    let sum = set.magnitude().is_sum();
+    let (mu, target, groups) = assign_groups(sum, roles, sigma, &mut ws.group)?;
+    let mut kkt = Kkt::new();
+    evaluate(set, d, u, &mu, &target, groups, ws, &mut kkt).ok()?;
+    if !(kkt.residual <= 1e-6) {
+        return None;
+    }
+    let mut out = Sensitivity {
+        mu: std::array::from_fn(|k| mu[k]),
+        groups,
+        du: [[0.0; 6]; 6],
+        dmu: [[0.0; 6]; 6],
+    };
+    kkt.r2 = [0.0; 6];
+    for j in 0..6 {
+        // `newton_step` solves `K x = −[r1; r2]`.
+        kkt.r1 = [0.0; 6];
+        kkt.r1[j] = -1.0;
+        let (du, dmu) = newton_step(&kkt, groups)?;
+        out.du[j] = du.into();
+        out.dmu[j] = dmu.into();
+    }
+    Some(out)
+}
+
+impl Workspace {
+    /// Group of each contact in the last polish or [`sensitivity`] (`usize::MAX`: not active).
+    pub fn groups(&self) -> &[usize] {
+        &self.group
+    }
 }
 
 /// Multipliers that are forces: non-negative, and for the partial contacts of a max magnitude at

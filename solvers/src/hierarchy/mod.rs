@@ -26,6 +26,7 @@
 //! times) are in `results/2026-12-13-hierarchy/`.
 
 mod build;
+mod dual_model;
 mod prepared;
 mod query;
 pub mod store;
@@ -37,7 +38,8 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 pub use build::{build, build_observed};
-pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, solve_batch};
+pub use dual_model::DualModel;
+pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, Refine, solve_batch};
 pub use query::{Certified, Location, QueryWorkspace};
 pub use store::{BuiltFor, HierarchyInfo, Mismatch, StoreError};
 pub use structure::Hierarchy;
@@ -118,6 +120,10 @@ pub struct HierarchySettings {
     /// Refine by the Newton polish first when the tolerance is below this; above it, simplex
     /// pivots from the facet's basis reach the tolerance in fewer operations.
     pub newton_below: f64,
+    /// How a located facet is refined ([`Refine`]; the default chooses per magnitude and
+    /// tolerance from measurement, [`Refine::choose`]). Also decides whether the per-leaf dual
+    /// model is computed when the hierarchy is made ([`Refine::uses_model`]).
+    pub refine: Refine,
     /// Start each query's walk from the previous answer's facet (a control loop's trajectory;
     /// read in files as `from_last` too).
     #[serde(alias = "from_last")]
@@ -146,6 +152,7 @@ impl Default for HierarchySettings {
             tolerance: 1e-6,
             max_iterations: 1000,
             newton_below: 1e-4,
+            refine: Refine::Auto,
             warm_start: false,
             trace_build: false,
             trace_queries: false,

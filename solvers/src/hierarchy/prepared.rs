@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::engine::newton::{self, ContactRole};
 use crate::engine::{
@@ -48,6 +48,86 @@ impl ForceDistributor for HierarchyMethod {
     ) -> Result<HierarchyPrepared, SolverError> {
         let hierarchy = build(grasp, magnitude, &self.settings)?;
         HierarchyPrepared::new(Arc::new(hierarchy), self.settings)
+    }
+}
+
+/// How a located facet whose gap exceeds the tolerance is refined (docs/method.md §7.6). Every
+/// path ends with an answer certified the same way (forces checked through the oracle, the lower
+/// bound from the oracle); they differ in speed only, and a failed Newton start falls back to the
+/// engine from the facet.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Refine {
+    /// Chosen per magnitude and tolerance from measurement ([`Refine::choose`]).
+    #[default]
+    Auto,
+    /// The engine's pivots from the facet's basis and stored inverse, handing over to the Newton
+    /// polish below `newton_below`.
+    Pivots,
+    /// The Newton polish straight from the facet: from `u_F / h_W(u_F)`, with the roles the
+    /// facet's forces name.
+    NewtonFacet,
+    /// The Newton polish from the per-leaf dual model's start `u* + J δ`, with the roles at the
+    /// leaf's centre ([`DualModel`](super::DualModel)); leaves without a model start from the facet.
+    NewtonModel,
+}
+
+impl Refine {
+    /// Every choice.
+    pub const ALL: [Refine; 4] = [
+        Refine::Auto,
+        Refine::Pivots,
+        Refine::NewtonFacet,
+        Refine::NewtonModel,
+    ];
+
+    /// The name in files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Refine::Auto => "auto",
+            Refine::Pivots => "pivots",
+            Refine::NewtonFacet => "newton-facet",
+            Refine::NewtonModel => "newton-model",
+        }
+    }
+
+    /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` is the measured table
+    /// of results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6, hot
+    /// and with the SOCP between queries):
+    ///
+    /// * sum magnitudes: Newton from the facet below `newton_below`, pivots above it;
+    /// * max magnitudes: Newton from the dual model below `newton_below`, pivots above it.
+    pub fn choose(self, magnitude: Magnitude, tolerance: f64, newton_below: f64) -> Refine {
+        match self {
+            Refine::Auto if tolerance >= newton_below => Refine::Pivots,
+            Refine::Auto if magnitude.is_sum() => Refine::NewtonFacet,
+            Refine::Auto => Refine::NewtonModel,
+            other => other,
+        }
+    }
+
+    /// Whether a hierarchy built for `magnitude` with this choice computes the dual model (for
+    /// `Auto`: whether [`Refine::choose`] takes it at some tolerance).
+    pub fn uses_model(self, magnitude: Magnitude) -> bool {
+        match self {
+            Refine::Auto => Refine::Auto.choose(magnitude, 0.0, 1.0) == Refine::NewtonModel,
+            other => other == Refine::NewtonModel,
+        }
+    }
+}
+
+impl std::fmt::Display for Refine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Refine {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Refine::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| {
+            format!("unknown refinement '{s}' (expected auto, pivots, newton-facet or newton-model)")
+        })
     }
 }
 
@@ -113,6 +193,9 @@ pub struct QueryCounters {
     pub newton: usize,
     /// Answers refined by the engine from the located facet without reaching its Newton polish.
     pub pivots: usize,
+    /// Newton-first refinements (from the facet or the dual model) that failed and went on to
+    /// the engine.
+    pub newton_failed: usize,
     /// Locations that needed the plateau step.
     pub plateau: usize,
     /// Locations that fell back to a scan of the leaves.
@@ -137,32 +220,19 @@ struct Refinement {
     cols: nalgebra::Matrix6<f64>,
     column_forces: Vec<[f64; 4]>,
     inverse: nalgebra::Matrix6<f64>,
-    /// Refine by the Newton polish straight from the located facet first (see
-    /// [`Refinement::newton_first`]), the engine only when that fails.
-    newton_first: bool,
+    /// The refinement's path at this tolerance ([`Refine::choose`]): Newton first (from the
+    /// facet or the dual model, see [`Refinement::newton_first`]), the engine only when that
+    /// fails; or the engine alone.
+    path: Refine,
     newton: newton::Workspace,
     roles: Vec<ContactRole>,
     carried: Vec<f64>,
 }
 
 impl Refinement {
-    /// The Newton polish straight from the located facet: from its certificate's dual point
-    /// `u_F / h_W(u_F)`, with the roles its forces (`facet_forces`) name, its σ as the upper
-    /// bound and its certificate as the first lower bound, stopping once the forces (their
-    /// residual cancelled with the ±axis answers) certify the tolerance. `(σ, lower, steps)` when
-    /// the polished forces, left in `self.newton`, certify it and pass the engine's answer
-    /// checks (equilibrium and cones, recomputed through the oracle); otherwise the Newton steps
-    /// spent, and the caller refines by the engine as before.
-    fn newton_first(
-        &mut self,
-        oracle: &Counted<WrenchSet>,
-        d: &Wrench,
-        dual: &Wrench,
-        facet_forces: &[[f64; 4]],
-        cert: &Certified,
-        axes: Option<newton::AxisForces<'_>>,
-    ) -> Result<(f64, f64, usize), usize> {
-        let set = oracle.as_wrench_set().ok_or(0usize)?;
+    /// The roles the located facet's forces name (`facet_forces`, with its σ and gap), into
+    /// `self.roles`: the start of Newton from the facet.
+    fn facet_roles(&mut self, set: &WrenchSet, facet_forces: &[[f64; 4]], cert: &Certified) {
         let normal = set.magnitude().is_normal();
         for (w, (c, f)) in self
             .carried
@@ -178,6 +248,27 @@ impl Refinement {
             cert.gap,
             &mut self.roles,
         );
+    }
+
+    /// The Newton polish straight from a start near the optimum — the located facet's
+    /// certificate's dual point `u_F / h_W(u_F)` with the roles its forces name
+    /// ([`Refinement::facet_roles`]), or the dual model's — with the roles in `self.roles`, σ
+    /// `sigma` as the initial shared multiplier and the facet's certificate as the first lower
+    /// bound, stopping once the forces (their residual cancelled with the ±axis answers) certify
+    /// the tolerance. `(σ, lower, steps)` when the polished forces, left in `self.newton`,
+    /// certify it and pass the engine's answer checks (equilibrium and cones, recomputed through
+    /// the oracle); otherwise the Newton steps spent, and the caller refines by the engine as
+    /// before.
+    fn newton_first(
+        &mut self,
+        oracle: &Counted<WrenchSet>,
+        d: &Wrench,
+        start: &Wrench,
+        sigma: f64,
+        cert: &Certified,
+        axes: Option<newton::AxisForces<'_>>,
+    ) -> Result<(f64, f64, usize), usize> {
+        let set = oracle.as_wrench_set().ok_or(0usize)?;
         let tolerance = self.settings.tolerance;
         let stop = newton::Stop {
             axes,
@@ -186,9 +277,9 @@ impl Refinement {
         let p = newton::polish(
             oracle,
             d,
-            dual,
+            start,
             &self.roles,
-            cert.upper,
+            sigma,
             self.settings.newton_steps,
             &stop,
             &mut self.newton,
@@ -281,11 +372,12 @@ impl HierarchyPrepared {
                 axes.forces,
             );
         }
-        // Newton first from the facet where it pays (results/2026-12-17-speed): sum magnitudes,
-        // whose roles the facet's forces name well, at tolerances where the engine would polish
-        // anyway. At loose tolerances a few pivots are cheaper; for max magnitudes the roles at
-        // the maximum guessed from a facet's forces are too often wrong.
-        let newton_first = hierarchy.wrench_set().magnitude().is_sum() && refine.newton_gap > 0.0;
+        // The path at this tolerance, from measurement (results/2026-12-17-dualmodel).
+        let path = settings.refine.choose(
+            hierarchy.wrench_set().magnitude(),
+            settings.tolerance,
+            settings.newton_below,
+        );
         Ok(HierarchyPrepared {
             workspace: QueryWorkspace::new(m),
             refinement: Refinement {
@@ -294,7 +386,7 @@ impl HierarchyPrepared {
                 cols: nalgebra::Matrix6::zeros(),
                 column_forces: vec![[0.0; 4]; 6 * m],
                 inverse: nalgebra::Matrix6::zeros(),
-                newton_first,
+                path,
                 newton: newton::Workspace::new(m),
                 roles: vec![ContactRole::Idle; m],
                 carried: vec![0.0; m],
@@ -405,7 +497,7 @@ impl HierarchyPrepared {
         observer: &mut V,
         out: &mut Solution,
     ) -> Result<(), SolverError> {
-        let start = Instant::now();
+        let start_time = Instant::now();
         let h: &Hierarchy = &self.hierarchy;
         let set = h.wrench_set();
         let d = set.scale_wrench(wrench);
@@ -424,14 +516,14 @@ impl HierarchyPrepared {
                 lower_bound: 0.0,
                 upper_bound: Some(0.0),
             });
-            out.set_time(start.elapsed());
+            out.set_time(start_time.elapsed());
             return Ok(());
         }
         if h.shape() == super::Shape::Engine {
             // No interior, no polytope: the engine answers (and certifies) every wrench.
             self.counters.engine += 1;
             self.refinement.cold(set, &d, observer, out)?;
-            out.set_time(start.elapsed());
+            out.set_time(start_time.elapsed());
             return Ok(());
         }
         let from = if self.settings.warm_start {
@@ -468,7 +560,7 @@ impl HierarchyPrepared {
                 self.refinement
                     .cold(set, &d, &mut AfterCertificate { observer, calls: 1 }, out)?;
             }
-            out.set_time(start.elapsed());
+            out.set_time(start_time.elapsed());
             return Ok(());
         }
         let certified = located
@@ -480,7 +572,7 @@ impl HierarchyPrepared {
             self.counters.fallbacks += 1;
             self.last_leaf = None;
             self.refinement.cold(set, &d, observer, out)?;
-            out.set_time(start.elapsed());
+            out.set_time(start_time.elapsed());
             return Ok(());
         };
         if loc.plateau_steps > 0 {
@@ -506,23 +598,39 @@ impl HierarchyPrepared {
             out.upper_bound = Some(cert.upper);
             out.lower_bound = Some(cert.lower.min(cert.upper));
             set.write_contact_forces(&self.workspace.forces, &mut out.contacts);
-            out.set_time(start.elapsed());
+            out.set_time(start_time.elapsed());
             return Ok(());
         }
         let r = &mut self.refinement;
         let dual = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
         let mut attempt_steps = 0;
-        if r.newton_first {
-            // Newton straight from the facet (docs/method.md §7.6); the engine if it fails.
+        // Newton first (docs/method.md §7.6): from the dual model's start for the located leaf
+        // when asked and it has one, else from the facet; the engine if it fails.
+        let start = match r.path {
+            Refine::Pivots | Refine::Auto => None,
+            Refine::NewtonModel => {
+                let mut u0 = Wrench::zeros();
+                h.dual_model()
+                    .start(
+                        set.magnitude().is_sum(),
+                        loc.leaf,
+                        &loc.weights,
+                        &mut u0,
+                        &mut r.roles,
+                    )
+                    .map(|sigma| (u0, sigma))
+            }
+            Refine::NewtonFacet => None,
+        }
+        .or_else(|| {
+            (r.path != Refine::Pivots).then(|| {
+                r.facet_roles(set, &self.workspace.forces, &cert);
+                (dual, cert.upper)
+            })
+        });
+        if let Some((u0, sigma)) = start {
             let counted = Counted::new(set);
-            let polished = r.newton_first(
-                &counted,
-                &d,
-                &dual,
-                &self.workspace.forces,
-                &cert,
-                h.axis_forces(),
-            );
+            let polished = r.newton_first(&counted, &d, &u0, sigma, &cert, h.axis_forces());
             out.oracle_calls += counted.calls();
             match polished {
                 Ok((sigma, lower, steps)) => {
@@ -539,10 +647,13 @@ impl HierarchyPrepared {
                         upper_bound: Some(sigma),
                     });
                     self.counters.newton += 1;
-                    out.set_time(start.elapsed());
+                    out.set_time(start_time.elapsed());
                     return Ok(());
                 }
-                Err(steps) => attempt_steps = steps,
+                Err(steps) => {
+                    attempt_steps = steps;
+                    self.counters.newton_failed += 1;
+                }
             }
         }
         // Refine: the engine from the located facet, its basis and stored inverse, with the
@@ -589,7 +700,7 @@ impl HierarchyPrepared {
             // An earlier certificate may be the better one.
             out.lower_bound = Some(lower.min(up));
         }
-        out.set_time(start.elapsed());
+        out.set_time(start_time.elapsed());
         Ok(())
     }
 }

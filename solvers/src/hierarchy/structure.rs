@@ -13,7 +13,7 @@ use crate::oracle::{SupportOracle, WrenchSet};
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
 
-use super::{BuildReport, HierarchySettings, Shape};
+use super::{BuildReport, DualModel, HierarchySettings, Shape};
 
 /// Length of a cone leaf's stored normal `CONE_SCALE · a_F/‖a_F‖` ([`Shape::Cone`]): the walk and
 /// the scans compare `uᵀd` over leaves, and a facet through the origin has `b_F = 0`, so its
@@ -111,6 +111,9 @@ pub struct Hierarchy {
     /// `2k + 1`), which cancel a refinement's residual; `None` unless [`Shape::ForceClosure`].
     pub(super) axis_sigma: Option<[f64; 12]>,
     pub(super) report: BuildReport,
+    /// The per-leaf model of the optimal dual (computed when made, not saved; empty when the
+    /// settings never use it).
+    pub(super) dual_model: DualModel,
 }
 
 impl Hierarchy {
@@ -224,6 +227,7 @@ impl Hierarchy {
                 seed_normals: Vec::new(),
                 axis_sigma: None,
                 report,
+                dual_model: DualModel::default(),
             });
         }
         if forces.len() != points.len() * m || deleted_by.len() != n_facets {
@@ -349,6 +353,7 @@ impl Hierarchy {
             seed_normals: Vec::new(),
             axis_sigma: (shape == Shape::ForceClosure).then_some(axis_sigma),
             report,
+            dual_model: DualModel::default(),
         };
         hierarchy.seeds = hierarchy.seed_facets(settings.seeds);
         hierarchy.seed_normals = hierarchy
@@ -356,6 +361,9 @@ impl Hierarchy {
             .iter()
             .map(|&s| hierarchy.leaf_walk[s as usize].normal)
             .collect();
+        if settings.refine.uses_model(hierarchy.set.magnitude()) {
+            hierarchy.dual_model = DualModel::compute(&hierarchy);
+        }
         Ok(hierarchy)
     }
 
@@ -444,6 +452,11 @@ impl Hierarchy {
             sigma: self.axis_sigma?,
             forces: &self.forces[..12 * self.set.contact_count()],
         })
+    }
+
+    /// The per-leaf model of the optimal dual (empty unless the settings use it).
+    pub fn dual_model(&self) -> &DualModel {
+        &self.dual_model
     }
 
     /// What the polytope is built around.
