@@ -252,7 +252,6 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
     }
     let set: &WrenchSet = &h.set;
     let m = set.contact_count();
-    let normal = set.magnitude().is_normal();
     let vertices = h.leaf_vertices[leaf as usize];
     let mut centre = [0.0; 6];
     for &v in &vertices {
@@ -261,78 +260,9 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
         }
     }
     let d = Wrench::from(centre);
-    let (mut cols, mut inverse) = (Matrix6::zeros(), Matrix6::zeros());
-    let mut column_forces = vec![[0.0; 4]; 6 * m];
-    h.leaf_factored(leaf, &mut cols, &mut column_forces, &mut inverse);
-    let normal_u = Wrench::from(h.leaf_normals[leaf as usize]);
-    let support = set.support_value(&normal_u);
-    if !(support > 0.0) {
-        return None;
-    }
-    let settings = EngineSettings {
-        tolerance: CENTRE_GAP,
-        newton_warm: true,
-        ..EngineSettings::default()
-    };
-    let mut ws = Workspace::new(m);
-    let report = engine::shoot(
-        set,
-        &d,
-        Start::Factored(engine::Factored {
-            points: &cols,
-            forces: &column_forces,
-            inverse: &inverse,
-            dual: normal_u / support,
-        }),
-        &settings,
-        &mut ws,
-        &mut (),
-    )
-    .ok()?;
-    if !matches!(report.termination, Termination::GapReached) {
-        return None;
-    }
-    let sigma = report.upper_bound?;
-    let mut carried = vec![0.0; m];
-    let mut roles = vec![ContactRole::Idle; m];
-    let structure = |forces: &[[f64; 4]], carried: &mut [f64], roles: &mut [ContactRole]| {
-        for (w, (c, f)) in carried.iter_mut().zip(set.contacts().iter().zip(forces)) {
-            *w = c.magnitude(f, normal);
-        }
-        let sigma = set.sigma(forces);
-        ContactRole::guess(set.magnitude(), carried, sigma, 2.5e-7, roles);
-        sigma
-    };
-    structure(ws.forces(), &mut carried, &mut roles);
-    // To rounding, from the engine's answer.
-    let mut nws = newton::Workspace::new(m);
-    let stop = newton::Stop {
-        gap: 0.0,
-        residual: 0.0,
-        lower: 0.0,
-        axes: None,
-    };
-    let polished = newton::polish(
-        set,
-        &d,
-        ws.best_dual(),
-        &roles,
-        sigma,
-        20,
-        &stop,
-        &mut nws,
-    )?;
-    polished.sigma?;
-    let forces = nws.forces().to_vec();
-    let sigma = structure(&forces, &mut carried, &mut roles);
-    let u = polished.dual;
-    let s = newton::sensitivity(set, &d, &u, &roles, sigma, &mut nws)?;
+    let (u, s, groups) = optimum(h, leaf, &d)?;
     if s.groups > m.min(6) {
         return None;
-    }
-    let mut groups = [IDLE; 64];
-    for (g, &k) in groups.iter_mut().zip(nws.groups()) {
-        *g = if k == usize::MAX { IDLE } else { k as u8 };
     }
     let mut k = [[0.0; 6]; 6];
     let mut mv = [[0.0; 6]; 6];
@@ -362,6 +292,91 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
     })
 }
 
+/// The optimum at `d` (in `leaf`'s cone) by the engine from the facet at [`CENTRE_GAP`], polished
+/// to rounding: its dual point, its [`newton::Sensitivity`] and each contact's group.
+fn optimum(h: &Hierarchy, leaf: u32, d: &Wrench) -> Option<(Wrench, newton::Sensitivity, [u8; 64])> {
+    let set: &WrenchSet = &h.set;
+    let m = set.contact_count();
+    let normal = set.magnitude().is_normal();
+    let (mut cols, mut inverse) = (Matrix6::zeros(), Matrix6::zeros());
+    let mut column_forces = vec![[0.0; 4]; 6 * m];
+    h.leaf_factored(leaf, &mut cols, &mut column_forces, &mut inverse);
+    let normal_u = Wrench::from(h.leaf_normals[leaf as usize]);
+    let support = set.support_value(&normal_u);
+    if !(support > 0.0) {
+        return None;
+    }
+    let settings = EngineSettings {
+        tolerance: CENTRE_GAP,
+        newton_warm: true,
+        ..EngineSettings::default()
+    };
+    let mut ws = Workspace::new(m);
+    let report = engine::shoot(
+        set,
+        d,
+        Start::Factored(engine::Factored {
+            points: &cols,
+            forces: &column_forces,
+            inverse: &inverse,
+            dual: normal_u / support,
+        }),
+        &settings,
+        &mut ws,
+        &mut (),
+    )
+    .ok()?;
+    if !matches!(report.termination, Termination::GapReached) {
+        return None;
+    }
+    let sigma = report.upper_bound?;
+    let mut carried = vec![0.0; m];
+    let mut roles = vec![ContactRole::Idle; m];
+    let structure = |forces: &[[f64; 4]], carried: &mut [f64], roles: &mut [ContactRole]| {
+        for (w, (c, f)) in carried.iter_mut().zip(set.contacts().iter().zip(forces)) {
+            *w = c.magnitude(f, normal);
+        }
+        let sigma = set.sigma(forces);
+        // A sum magnitude's contact carrying a rounding error of force is idle, not active.
+        for w in carried.iter_mut() {
+            if *w <= 1e-9 * sigma {
+                *w = 0.0;
+            }
+        }
+        ContactRole::guess(set.magnitude(), carried, sigma, 2.5e-7, roles);
+        sigma
+    };
+    structure(ws.forces(), &mut carried, &mut roles);
+    // To rounding, from the engine's answer.
+    let mut nws = newton::Workspace::new(m);
+    let stop = newton::Stop {
+        gap: 0.0,
+        residual: 0.0,
+        lower: 0.0,
+        axes: None,
+    };
+    let polished = newton::polish(
+        set,
+        d,
+        ws.best_dual(),
+        &roles,
+        sigma,
+        20,
+        &stop,
+        &mut nws,
+    )?;
+    polished.sigma?;
+    let forces = nws.forces().to_vec();
+    let sigma = structure(&forces, &mut carried, &mut roles);
+    let u = polished.dual;
+    let s = newton::sensitivity(set, d, &u, &roles, sigma, &mut nws)?;
+    let mut groups = [IDLE; 64];
+    for (g, &k) in groups.iter_mut().zip(nws.groups()) {
+        *g = if k == usize::MAX { IDLE } else { k as u8 };
+    }
+    Some((u, s, groups))
+}
+
 #[cfg(test)]
 mod tests {
     use std::sync::Arc;
@@ -385,8 +400,9 @@ mod tests {
     }
 
     /// At a leaf's centre the model's start is the optimum: its certificate `u₀ᵀd/h_W(u₀)` is
-    /// σ* (the SOCP's, at 1e-10) up to the `f32` storage; and a step off the centre, the
-    /// first-order model's certificate is closer to σ* than the centre's dual alone.
+    /// σ* (the SOCP's, at 1e-10) up to the `f32` storage; and a small step off the centre, the
+    /// first-order start `u* + J δ` is closer to the optimal dual there (solved afresh) than the
+    /// centre's `u*` alone, by at least a factor of 5 (first order against second).
     #[test]
     fn the_model_is_the_optimum_at_the_centre_and_its_derivative_helps_nearby() {
         for magnitude in Magnitude::ALL {
@@ -403,6 +419,8 @@ mod tests {
             let m = grasp.len();
             let mut roles = vec![ContactRole::Idle; m];
             let (mut closer, mut off_centre) = (0, 0);
+            // The step off the centre, in barycentric weight.
+            const OFF: f64 = 0.003;
             for leaf in (0..leaves).step_by((leaves as usize / 25).max(1)) {
                 if !model.has(leaf) {
                     continue;
@@ -435,21 +453,23 @@ mod tests {
                 );
                 // Off the centre, toward vertex 0 and away from vertex 5.
                 let near = [
-                    1.0 / 6.0 + 0.03,
+                    1.0 / 6.0 + OFF,
                     1.0 / 6.0,
                     1.0 / 6.0,
                     1.0 / 6.0,
                     1.0 / 6.0,
-                    1.0 / 6.0 - 0.03,
+                    1.0 / 6.0 - OFF,
                 ];
                 let d = at(&near);
-                let s = star(&d);
+                let Some((u_true, _, _)) = optimum(&h, leaf, &d) else {
+                    continue;
+                };
                 let mut u_model = Wrench::zeros();
                 model.start(sum, leaf, &near, &mut u_model, &mut roles).unwrap();
-                let linear = s / phi(&u_model, &d) - 1.0;
-                let constant = s / phi(&u0, &d) - 1.0;
+                let linear = (u_model - u_true).norm();
+                let constant = (u0 - u_true).norm();
                 off_centre += 1;
-                if linear <= constant {
+                if 5.0 * linear <= constant {
                     closer += 1;
                 }
             }
