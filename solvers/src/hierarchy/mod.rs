@@ -20,7 +20,9 @@
 //! * [`HierarchyPrepared`] is the [`PreparedGrasp`](crate::PreparedGrasp): when the requested tolerance is tighter than
 //!   the located gap it refines through the ray-shooting engine started from the facet's
 //!   vertices and stored inverse ([`Start::Factored`](crate::engine::Start::Factored), with the Newton polish below
-//!   `newton_below`); otherwise it returns the hierarchy's own answer (the paper's setting).
+//!   `newton_below`) or by Newton first, from the facet or from the per-leaf [`DualModel`] of
+//!   the optimal dual, as [`Refine`] chooses; otherwise it returns the hierarchy's own answer
+//!   (the paper's setting).
 //!
 //! Saved hierarchies are in [`store`]. Measurements (facet counts by ε, locators compared, query
 //! times) are in `results/2026-12-13-hierarchy/`.
@@ -117,8 +119,9 @@ pub struct HierarchySettings {
     pub tolerance: f64,
     /// Pivot limit of the refinement (ray shooting from the located facet).
     pub max_iterations: usize,
-    /// Refine by the Newton polish first when the tolerance is below this; above it, simplex
-    /// pivots from the facet's basis reach the tolerance in fewer operations.
+    /// The engine's refinement hands over to its Newton polish only at tolerances below this
+    /// (above it, a few pivots reach the tolerance in fewer operations), and [`Refine::Auto`]
+    /// switches paths at it ([`Refine::choose`]).
     pub newton_below: f64,
     /// How a located facet is refined ([`Refine`]; the default chooses per magnitude and
     /// tolerance from measurement, [`Refine::choose`]). Also decides whether the per-leaf dual

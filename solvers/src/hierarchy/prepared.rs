@@ -1,7 +1,8 @@
 //! The hierarchy as a method: [`HierarchyMethod`] (the registry's entry, which builds per grasp),
-//! [`HierarchyPrepared`] (the [`PreparedGrasp`]: locate, certify, refine through the engine from
-//! the located facet, observed step by step when asked), its [`QueryCounters`], and
-//! [`solve_batch`].
+//! [`HierarchyPrepared`] (the [`PreparedGrasp`]: locate, certify, refine — by Newton first from
+//! the per-leaf dual model or from the facet, or through the engine from the located facet, as
+//! [`Refine`] chooses per magnitude and tolerance — observed step by step when asked), its
+//! [`QueryCounters`], and [`solve_batch`].
 
 use std::sync::Arc;
 use std::time::Instant;
@@ -91,16 +92,19 @@ impl Refine {
         }
     }
 
-    /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` is the measured table
-    /// of results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6, hot
-    /// and with the SOCP between queries):
+    /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` is the table measured
+    /// in results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6, hot
+    /// and with the SOCP between queries, RS/H per path):
     ///
-    /// * sum magnitudes: Newton from the facet below `newton_below`, pivots above it;
-    /// * max magnitudes: Newton from the dual model below `newton_below`, pivots above it.
+    /// * below `newton_below`: Newton from the dual model, for both kinds of magnitude (hot
+    ///   1.93× ray shooting against 1.75× from the facet and 1.38× by pivots for `normal-sum`
+    ///   1e-6; 1.86× against 1.29× and 1.31× for `normal-max` 1e-6);
+    /// * at and above it: pivots for the sum magnitudes (the model's 1.78× against the pivots'
+    ///   1.72× hot is within the noise, and cold the pivots were ahead), Newton from the dual
+    ///   model for the max magnitudes (1.93× against 1.63× hot).
     pub fn choose(self, magnitude: Magnitude, tolerance: f64, newton_below: f64) -> Refine {
         match self {
-            Refine::Auto if tolerance >= newton_below => Refine::Pivots,
-            Refine::Auto if magnitude.is_sum() => Refine::NewtonFacet,
+            Refine::Auto if tolerance >= newton_below && magnitude.is_sum() => Refine::Pivots,
             Refine::Auto => Refine::NewtonModel,
             other => other,
         }
