@@ -85,8 +85,7 @@ impl DualModel {
         let start = Instant::now();
         let set = &h.set;
         let m = set.contact_count();
-        if h.report.shape != Shape::ForceClosure || m == 0 || m > 64 || h.leaf_normals.is_empty()
-        {
+        if h.report.shape != Shape::ForceClosure || m == 0 || m > 64 || h.leaf_normals.is_empty() {
             return DualModel::default();
         }
         let slots = m.min(6);
@@ -294,7 +293,11 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
 
 /// The optimum at `d` (in `leaf`'s cone) by the engine from the facet at [`CENTRE_GAP`], polished
 /// to rounding: its dual point, its [`newton::Sensitivity`] and each contact's group.
-fn optimum(h: &Hierarchy, leaf: u32, d: &Wrench) -> Option<(Wrench, newton::Sensitivity, [u8; 64])> {
+fn optimum(
+    h: &Hierarchy,
+    leaf: u32,
+    d: &Wrench,
+) -> Option<(Wrench, newton::Sensitivity, [u8; 64])> {
     let set: &WrenchSet = &h.set;
     let m = set.contact_count();
     let normal = set.magnitude().is_normal();
@@ -355,16 +358,7 @@ fn optimum(h: &Hierarchy, leaf: u32, d: &Wrench) -> Option<(Wrench, newton::Sens
         lower: 0.0,
         axes: None,
     };
-    let polished = newton::polish(
-        set,
-        d,
-        ws.best_dual(),
-        &roles,
-        sigma,
-        20,
-        &stop,
-        &mut nws,
-    )?;
+    let polished = newton::polish(set, d, ws.best_dual(), &roles, sigma, 20, &stop, &mut nws)?;
     polished.sigma?;
     let forces = nws.forces().to_vec();
     let sigma = structure(&forces, &mut carried, &mut roles);
@@ -406,7 +400,11 @@ mod tests {
     #[test]
     fn the_model_is_the_optimum_at_the_centre_and_its_derivative_helps_nearby() {
         for magnitude in Magnitude::ALL {
-            let grasp = GraspSampler::default().sample_many(5, 1).unwrap().remove(0).grasp;
+            let grasp = GraspSampler::default()
+                .sample_many(5, 1)
+                .unwrap()
+                .remove(0)
+                .grasp;
             let h = build(&grasp, magnitude, &settings(Refine::NewtonModel)).unwrap();
             let model = h.dual_model();
             let leaves = h.leaf_count() as u32;
@@ -444,7 +442,9 @@ mod tests {
                 let centre = [1.0 / 6.0; 6];
                 let d = at(&centre);
                 let mut u0 = Wrench::zeros();
-                model.start(sum, leaf, &centre, &mut u0, &mut roles).unwrap();
+                model
+                    .start(sum, leaf, &centre, &mut u0, &mut roles)
+                    .unwrap();
                 let s = star(&d);
                 assert!(
                     (phi(&u0, &d) / s - 1.0).abs() <= 1e-5,
@@ -465,7 +465,9 @@ mod tests {
                     continue;
                 };
                 let mut u_model = Wrench::zeros();
-                model.start(sum, leaf, &near, &mut u_model, &mut roles).unwrap();
+                model
+                    .start(sum, leaf, &near, &mut u_model, &mut roles)
+                    .unwrap();
                 let linear = (u_model - u_true).norm();
                 let constant = (u0 - u_true).norm();
                 off_centre += 1;

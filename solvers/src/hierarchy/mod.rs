@@ -125,7 +125,8 @@ pub struct HierarchySettings {
     pub newton_below: f64,
     /// How a located facet is refined ([`Refine`]; the default chooses per magnitude and
     /// tolerance from measurement, [`Refine::choose`]). Also decides whether the per-leaf dual
-    /// model is computed when the hierarchy is made ([`Refine::uses_model`]).
+    /// model is computed when the hierarchy is made ([`Refine::uses_model`], with this
+    /// tolerance).
     pub refine: Refine,
     /// Start each query's walk from the previous answer's facet (a control loop's trajectory;
     /// read in files as `from_last` too).

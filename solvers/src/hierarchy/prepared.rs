@@ -93,30 +93,35 @@ impl Refine {
     }
 
     /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` is the table measured
-    /// in results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6, hot
-    /// and with the SOCP between queries, RS/H per path):
+    /// in results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6;
+    /// ray shooting / hierarchy in-process hot, in-process with the SOCP between queries, and in
+    /// `graspbench bench`):
     ///
-    /// * below `newton_below`: Newton from the dual model, for both kinds of magnitude (hot
-    ///   1.93× ray shooting against 1.75× from the facet and 1.38× by pivots for `normal-sum`
-    ///   1e-6; 1.86× against 1.29× and 1.31× for `normal-max` 1e-6);
-    /// * at and above it: pivots for the sum magnitudes (the model's 1.78× against the pivots'
-    ///   1.72× hot is within the noise, and cold the pivots were ahead), Newton from the dual
-    ///   model for the max magnitudes (1.93× against 1.63× hot).
+    /// * below `newton_below`: Newton from the dual model, for every magnitude (`normal-max` 1e-6:
+    ///   1.86× / 0.95× / 1.23× against the pivots' 1.31× / 0.79× / 1.03×; `normal-sum` 1e-6: 1.93× /
+    ///   1.09× / 1.36× against Newton from the facet's 1.75× / 1.05× / 1.35×);
+    /// * at and above it: the engine's pivots. For `normal-sum` 1e-2 the model measured 1.78× /
+    ///   0.91× against the pivots' 1.72× / 0.96×; for `normal-max` 1e-2 1.93× / 0.94× / 1.11×
+    ///   against 1.63× / 0.91× / 1.11× — faster hot, no faster in the benchmark, for 0.5 s more
+    ///   build a grasp ([`Refine::NewtonModel`] asks for it).
     pub fn choose(self, magnitude: Magnitude, tolerance: f64, newton_below: f64) -> Refine {
+        let _ = magnitude;
         match self {
-            Refine::Auto if tolerance >= newton_below && magnitude.is_sum() => Refine::Pivots,
-            Refine::Auto => Refine::NewtonModel,
+            Refine::Auto if tolerance < newton_below => Refine::NewtonModel,
+            Refine::Auto => Refine::Pivots,
             other => other,
         }
     }
 
-    /// Whether a hierarchy built for `magnitude` with this choice computes the dual model (for
-    /// `Auto`: whether [`Refine::choose`] takes it at some tolerance).
-    pub fn uses_model(self, magnitude: Magnitude) -> bool {
-        match self {
-            Refine::Auto => Refine::Auto.choose(magnitude, 0.0, 1.0) == Refine::NewtonModel,
-            other => other == Refine::NewtonModel,
-        }
+    /// Whether a hierarchy made for `magnitude` with `settings` computes the dual model: when
+    /// its refinement at the settings' tolerance takes it ([`Refine::choose`]). A hierarchy
+    /// queried later at another tolerance whose path is the model but which has none starts
+    /// Newton from the facet instead.
+    pub fn uses_model(magnitude: Magnitude, settings: &super::HierarchySettings) -> bool {
+        settings
+            .refine
+            .choose(magnitude, settings.tolerance, settings.newton_below)
+            == Refine::NewtonModel
     }
 }
 
@@ -129,9 +134,14 @@ impl std::fmt::Display for Refine {
 impl std::str::FromStr for Refine {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Refine::ALL.into_iter().find(|r| r.name() == s).ok_or_else(|| {
-            format!("unknown refinement '{s}' (expected auto, pivots, newton-facet or newton-model)")
-        })
+        Refine::ALL
+            .into_iter()
+            .find(|r| r.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown refinement '{s}' (expected auto, pivots, newton-facet or newton-model)"
+                )
+            })
     }
 }
 

@@ -361,7 +361,7 @@ impl Hierarchy {
             .iter()
             .map(|&s| hierarchy.leaf_walk[s as usize].normal)
             .collect();
-        if settings.refine.uses_model(hierarchy.set.magnitude()) {
+        if super::Refine::uses_model(hierarchy.set.magnitude(), &settings) {
             hierarchy.dual_model = DualModel::compute(&hierarchy);
         }
         Ok(hierarchy)
