@@ -309,30 +309,6 @@ fn optimum(
     if !(support > 0.0) {
         return None;
     }
-    let settings = EngineSettings {
-        tolerance: CENTRE_GAP,
-        newton_warm: true,
-        ..EngineSettings::default()
-    };
-    let mut ws = Workspace::new(m);
-    let report = engine::shoot(
-        set,
-        d,
-        Start::Factored(engine::Factored {
-            points: &cols,
-            forces: &column_forces,
-            inverse: &inverse,
-            dual: normal_u / support,
-        }),
-        &settings,
-        &mut ws,
-        &mut (),
-    )
-    .ok()?;
-    if !matches!(report.termination, Termination::GapReached) {
-        return None;
-    }
-    let sigma = report.upper_bound?;
     let mut carried = vec![0.0; m];
     let mut roles = vec![ContactRole::Idle; m];
     let structure = |forces: &[[f64; 4]], carried: &mut [f64], roles: &mut [ContactRole]| {
@@ -349,8 +325,7 @@ fn optimum(
         ContactRole::guess(set.magnitude(), carried, sigma, 2.5e-7, roles);
         sigma
     };
-    structure(ws.forces(), &mut carried, &mut roles);
-    // To rounding, from the engine's answer.
+    // To rounding; accepted only at the optimum (σ of the forces meets the certified bound).
     let mut nws = newton::Workspace::new(m);
     let stop = newton::Stop {
         gap: 0.0,
@@ -358,8 +333,78 @@ fn optimum(
         lower: 0.0,
         axes: None,
     };
-    let polished = newton::polish(set, d, ws.best_dual(), &roles, sigma, 20, &stop, &mut nws)?;
-    polished.sigma?;
+    let optimal = |p: &newton::Polished| p.sigma.is_some_and(|s| s <= p.lower * (1.0 + 1e-9));
+    // Newton straight from the facet first, with the roles its forces at `d` name (cheap when
+    // they are right); the engine from the facet at a tight gap, then Newton, when not.
+    let weights = inverse * d;
+    let mut facet_forces = vec![[0.0; 4]; m];
+    for (j, w) in weights.iter().enumerate() {
+        for (f, c) in facet_forces
+            .iter_mut()
+            .zip(&column_forces[j * m..(j + 1) * m])
+        {
+            for q in 0..4 {
+                f[q] += w * c[q];
+            }
+        }
+    }
+    let facet_sigma = set.sigma(&facet_forces);
+    for (w, (c, f)) in carried
+        .iter_mut()
+        .zip(set.contacts().iter().zip(&facet_forces))
+    {
+        *w = c.magnitude(f, normal);
+    }
+    ContactRole::guess(
+        set.magnitude(),
+        &carried,
+        facet_sigma,
+        h.leaf_gap[leaf as usize],
+        &mut roles,
+    );
+    let from_facet = newton::polish(
+        set,
+        d,
+        &(normal_u / support),
+        &roles,
+        facet_sigma,
+        20,
+        &stop,
+        &mut nws,
+    )
+    .filter(optimal);
+    let polished = match from_facet {
+        Some(p) => p,
+        None => {
+            let settings = EngineSettings {
+                tolerance: CENTRE_GAP,
+                newton_warm: true,
+                ..EngineSettings::default()
+            };
+            let mut ws = Workspace::new(m);
+            let report = engine::shoot(
+                set,
+                d,
+                Start::Factored(engine::Factored {
+                    points: &cols,
+                    forces: &column_forces,
+                    inverse: &inverse,
+                    dual: normal_u / support,
+                }),
+                &settings,
+                &mut ws,
+                &mut (),
+            )
+            .ok()?;
+            if !matches!(report.termination, Termination::GapReached) {
+                return None;
+            }
+            let sigma = report.upper_bound?;
+            structure(ws.forces(), &mut carried, &mut roles);
+            newton::polish(set, d, ws.best_dual(), &roles, sigma, 20, &stop, &mut nws)
+                .filter(optimal)?
+        }
+    };
     let forces = nws.forces().to_vec();
     let sigma = structure(&forces, &mut carried, &mut roles);
     let u = polished.dual;
