@@ -13,12 +13,13 @@ def bench(path):
             rows[f[0]] = dict(med=float(f[1]), p999=float(f[4]), prep=float(f[6]), it=f[13])
     return rows
 
-print("graspbench bench, median us (RS, H), RS/H per round, median RS/H; hierarchy prep ms")
-for mag in ("normal-sum", "normal-max"):
+for folder, title in ((here, "ab.sh (the branch before the last two changes)"), (os.path.join(here, "final"), "ab_final.sh (final)")):
+  print(f"graspbench bench, {title}: median us (RS/H), RS/H per round, median RS/H; hierarchy prep ms")
+  for mag in ("normal-sum", "normal-max"):
     for tol in ("1e-2", "1e-6"):
         for which in ("before", "after"):
             ratios, cells, prep = [], [], []
-            for p in sorted(glob.glob(f"{here}/ab-{mag}-{tol}-{which}-round*.txt")):
+            for p in sorted(glob.glob(f"{folder}/ab-{mag}-{tol}-{which}-round*.txt")):
                 r = bench(p)
                 if "hierarchy" not in r:
                     continue
@@ -30,8 +31,8 @@ for mag in ("normal-sum", "normal-max"):
                 print(f"| {mag} | {tol} | {which} | {' '.join(cells)} | "
                       f"{' '.join(f'{x:.2f}' for x in ratios)} | {statistics.median(ratios):.2f} | "
                       f"{statistics.median(prep):.0f} |")
+  print()
 
-print()
 print("in-process profile (hierarchy_profile), RS/H by path; H Newton steps (median); failed Newton starts")
 for p in sorted(glob.glob(f"{here}/profile-*.txt")):
     mode = os.path.basename(p)

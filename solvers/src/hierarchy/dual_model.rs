@@ -4,8 +4,10 @@
 //! optimum of the query instead of at the facet's normal.
 //!
 //! For a leaf `F` with vertices `v_1..v_6` (scaled coordinates) the centre is their mean `d_c`
-//! (on the facet: `u_Fᵀd_c = 1`). Its optimum is found by the engine started from the facet at a
-//! tight gap, polished to rounding by Newton; the model keeps
+//! (on the facet: `u_Fᵀd_c = 1`). Its optimum is found by the Newton polish to rounding straight
+//! from the facet (the roles its forces name), or when that fails by the engine from the facet at a
+//! tight gap, then the polish; it is accepted only when σ of its forces meets its certified lower
+//! bound. The model keeps
 //!
 //! * `u*`, the optimal dual point (`h_W(u*) = 1`), and the active structure: each contact's group
 //!   (idle, or the multiplier it belongs to: its own for a sum magnitude; the shared σ or its own
@@ -243,8 +245,8 @@ impl DualModel {
     }
 }
 
-/// The model of one leaf: the optimum at its centre by the engine from the facet, polished to
-/// rounding, and its derivatives; `None` when any step fails or the optimum is degenerate.
+/// The model of one leaf: the optimum at its centre ([`optimum`]) and its derivatives; `None`
+/// when any step fails or the optimum is degenerate.
 fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
     if h.is_cone_leaf(leaf) {
         return None;
@@ -291,8 +293,9 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
     })
 }
 
-/// The optimum at `d` (in `leaf`'s cone) by the engine from the facet at [`CENTRE_GAP`], polished
-/// to rounding: its dual point, its [`newton::Sensitivity`] and each contact's group.
+/// The optimum at `d` (in `leaf`'s cone), polished to rounding by Newton straight from the facet,
+/// or when that fails from the engine's answer at [`CENTRE_GAP`] started from the facet: its dual
+/// point, its [`newton::Sensitivity`] and each contact's group.
 fn optimum(
     h: &Hierarchy,
     leaf: u32,

@@ -92,23 +92,25 @@ impl Refine {
         }
     }
 
-    /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` is the table measured
-    /// in results/2026-12-17-dualmodel (4 contacts, both normal magnitudes, 1e-2 and 1e-6;
-    /// ray shooting / hierarchy in-process hot, in-process with the SOCP between queries, and in
-    /// `graspbench bench`):
+    /// The path taken for `magnitude` at `tolerance` (never `Auto`). `Auto` takes the dual model
+    /// where it paid both hot and in the benchmark (issue 17: "if it can be made to pay cold as
+    /// well as hot"), and elsewhere keeps the session start's path; measured in
+    /// results/2026-12-17-dualmodel (4 contacts; ray shooting / hierarchy in-process hot, and in
+    /// `graspbench bench` with the SOCP interleaved):
     ///
-    /// * below `newton_below`: Newton from the dual model, for every magnitude (`normal-max` 1e-6:
-    ///   1.86× / 0.95× / 1.23× against the pivots' 1.31× / 0.79× / 1.03×; `normal-sum` 1e-6: 1.93× /
-    ///   1.09× / 1.36× against Newton from the facet's 1.75× / 1.05× / 1.35×);
-    /// * at and above it: the engine's pivots. For `normal-sum` 1e-2 the model measured 1.78× /
-    ///   0.91× against the pivots' 1.72× / 0.96×; for `normal-max` 1e-2 1.93× / 0.94× / 1.11×
-    ///   against 1.63× / 0.91× / 1.11× — faster hot, no faster in the benchmark, for 0.5 s more
-    ///   build a grasp ([`Refine::NewtonModel`] asks for it).
+    /// * max magnitudes below `newton_below`: Newton from the dual model (`normal-max` 1e-6: 1.86×
+    ///   hot and 1.23× in the benchmark, against the pivots' 1.31× and 1.03×);
+    /// * sum magnitudes below `newton_below`: Newton from the facet (`normal-sum` 1e-6: the model
+    ///   1.93× hot against 1.75×, but level in the benchmark, 1.36× against 1.35×);
+    /// * at and above `newton_below`: the engine's pivots (`normal-max` 1e-2: the model 1.93× hot
+    ///   against 1.63×, level in the benchmark, 1.11× both; `normal-sum` 1e-2: within noise).
+    ///
+    /// [`Refine::NewtonModel`] asks for the model everywhere.
     pub fn choose(self, magnitude: Magnitude, tolerance: f64, newton_below: f64) -> Refine {
-        let _ = magnitude;
         match self {
-            Refine::Auto if tolerance < newton_below => Refine::NewtonModel,
-            Refine::Auto => Refine::Pivots,
+            Refine::Auto if tolerance >= newton_below => Refine::Pivots,
+            Refine::Auto if magnitude.is_sum() => Refine::NewtonFacet,
+            Refine::Auto => Refine::NewtonModel,
             other => other,
         }
     }
