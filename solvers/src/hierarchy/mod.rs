@@ -20,12 +20,15 @@
 //! * [`HierarchyPrepared`] is the [`PreparedGrasp`](crate::PreparedGrasp): when the requested tolerance is tighter than
 //!   the located gap it refines through the ray-shooting engine started from the facet's
 //!   vertices and stored inverse ([`Start::Factored`](crate::engine::Start::Factored), with the Newton polish below
-//!   `newton_below`); otherwise it returns the hierarchy's own answer (the paper's setting).
+//!   `newton_below`) or by Newton first, from the facet or from the per-leaf [`DualModel`] of
+//!   the optimal dual, as [`Refine`] chooses; otherwise it returns the hierarchy's own answer
+//!   (the paper's setting).
 //!
 //! Saved hierarchies are in [`store`]. Measurements (facet counts by ε, locators compared, query
 //! times) are in `results/2026-12-13-hierarchy/`.
 
 mod build;
+mod dual_model;
 mod prepared;
 mod query;
 pub mod store;
@@ -37,7 +40,8 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 pub use build::{build, build_observed};
-pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, solve_batch};
+pub use dual_model::DualModel;
+pub use prepared::{HierarchyMethod, HierarchyPrepared, QueryCounters, Refine, solve_batch};
 pub use query::{Certified, Location, QueryWorkspace};
 pub use store::{BuiltFor, HierarchyInfo, Mismatch, StoreError};
 pub use structure::Hierarchy;
@@ -116,9 +120,15 @@ pub struct HierarchySettings {
     pub tolerance: f64,
     /// Pivot limit of the refinement (ray shooting from the located facet).
     pub max_iterations: usize,
-    /// Refine by the Newton polish first when the tolerance is below this; above it, simplex
-    /// pivots from the facet's basis reach the tolerance in fewer operations.
+    /// The engine's refinement hands over to its Newton polish only at tolerances below this
+    /// (above it, a few pivots reach the tolerance in fewer operations), and [`Refine::Auto`]
+    /// switches paths at it ([`Refine::choose`]).
     pub newton_below: f64,
+    /// How a located facet is refined ([`Refine`]; the default chooses per magnitude and
+    /// tolerance from measurement, [`Refine::choose`]). Also decides whether the per-leaf dual
+    /// model is computed when the hierarchy is made ([`Refine::uses_model`], with this
+    /// tolerance).
+    pub refine: Refine,
     /// Start each query's walk from the previous answer's facet (a control loop's trajectory;
     /// read in files as `from_last` too).
     #[serde(alias = "from_last")]
@@ -147,6 +157,7 @@ impl Default for HierarchySettings {
             tolerance: 1e-6,
             max_iterations: 1000,
             newton_below: 1e-4,
+            refine: Refine::Auto,
             warm_start: false,
             trace_build: false,
             trace_queries: false,
