@@ -33,10 +33,28 @@ use crate::verify::verify_scaled;
 /// bounds what the clipping costs).
 const WEIGHT: f64 = 1e-12;
 
-/// `aᵀb` in `f32`, for the walk's comparisons.
+/// `aᵀb` in `f32`, for the walk's comparisons: the same operations in the same order as one lane
+/// of [`lanes`], so that a leaf's value is the same bits wherever it is computed.
 #[inline]
 fn dot32(a: &[f32; 6], b: &[f32; 6]) -> f32 {
-    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+    let mut g = 0.0;
+    for c in 0..6 {
+        g += a[c] * b[c];
+    }
+    g
+}
+
+/// `uᵀd` of the `L` normals of a component-major block (`u[c][l]` is component `c` of normal
+/// `l`): one vectorized product, each lane computed as [`dot32`] computes it.
+#[inline]
+fn lanes<const L: usize>(u: &[[f32; L]; 6], d: &[f32; 6]) -> [f32; L] {
+    let mut g = [0.0; L];
+    for c in 0..6 {
+        for l in 0..L {
+            g[l] += u[c][l] * d[c];
+        }
+    }
+    g
 }
 
 /// Wrenches per block of [`Hierarchy::scan_leaves_batch`].
@@ -104,33 +122,62 @@ impl Hierarchy {
     /// `V⁻¹d` for a leaf.
     #[inline]
     fn weights(&self, leaf: u32, d: &ScaledWrench) -> [f64; 6] {
-        let inv = &self.leaf_inverse[leaf as usize];
+        let inv = &self.leaf_records[leaf as usize].inverse;
         std::array::from_fn(|r| {
             let row: &[f64; 6] = inv[6 * r..6 * r + 6].try_into().expect("six entries");
             dot(row, d)
         })
     }
 
-    /// Greedy ascent of `uᵀd` over leaf adjacency from `leaf`.
+    /// Greedy ascent of `uᵀd` over leaf adjacency from `leaf`, whose value is `here`: each step
+    /// reads one [`WalkNode`] (the neighbours' normals are inline) and moves to the best
+    /// neighbour while it is strictly better. Values only increase, so no leaf is visited twice.
+    /// Each leaf it reaches has its [`LeafRecord`](super::structure::LeafRecord) and vertex
+    /// forces fetched while the climb goes on (see [`Hierarchy::fetch`]): the last one is what
+    /// the finish and the certificate read next.
     #[inline]
-    fn climb(&self, d: &ScaledWrench, mut leaf: u32, visited: &mut u32) -> u32 {
-        let d32 = d.map(|x| x as f32);
+    fn climb(&self, d32: &[f32; 6], mut leaf: u32, mut here: f32, visited: &mut u32) -> u32 {
         let walk = &self.leaf_walk;
-        let mut here = dot32(&walk[leaf as usize].normal, &d32);
-        loop {
-            let mut best = (leaf, here);
-            for &n in &walk[leaf as usize].neighbours {
-                let g = dot32(&walk[n as usize].normal, &d32);
-                if g > best.1 {
-                    best = (n, g);
+        let mut touched = 0.0;
+        for _ in 0..walk.len() {
+            let node = &walk[leaf as usize];
+            touched += self.fetch(leaf, &node.vertices);
+            let g = lanes(&node.around, d32);
+            let mut best = (6, here);
+            for (k, &x) in g.iter().enumerate() {
+                if x > best.1 {
+                    best = (k, x);
                 }
             }
             *visited += 6;
-            if best.0 == leaf {
-                return leaf;
+            if best.0 == 6 {
+                break;
             }
-            (leaf, here) = best;
+            leaf = node.neighbours[best.0];
+            here = best.1;
         }
+        std::hint::black_box(touched);
+        leaf
+    }
+
+    /// Reads one value from every cache line of a leaf's record and the first and last value of
+    /// each of its vertices' forces, and returns their sum, which means nothing: loads issued
+    /// early and not waited for, so that the lines are on their way while the walk decides where
+    /// to go (a prefetch without `unsafe`).
+    #[inline]
+    fn fetch(&self, leaf: u32, vertices: &[u32; 6]) -> f64 {
+        let record = &self.leaf_records[leaf as usize];
+        let mut sum = (record.inverse[0] + record.inverse[8])
+            + (record.inverse[16] + record.inverse[24])
+            + (record.inverse[32] + record.normal[4]);
+        let m = self.set.contact_count();
+        if let Some(last) = m.checked_sub(1) {
+            for &v in vertices {
+                let base = v as usize * m;
+                sum += self.forces[base][0] + self.forces[base + last][3];
+            }
+        }
+        sum
     }
 
     /// Plateau-aware finish: steps across the ridge opposite the most negative weight until the
@@ -216,18 +263,28 @@ impl Hierarchy {
         }
     }
 
-    /// The best seed leaf for `d`.
-    fn best_seed(&self, d: &ScaledWrench, visited: &mut u32) -> u32 {
-        let d32 = d.map(|x| x as f32);
-        let mut best = (self.seeds[0], f32::NEG_INFINITY);
-        for (&s, u) in self.seeds.iter().zip(&self.seed_normals) {
-            let g = dot32(u, &d32);
-            if g > best.1 {
-                best = (s, g);
+    /// The best seed leaf for `d` (in `f32`) and its value: the seed blocks scanned eight lanes
+    /// at a time, each lane keeping its best block.
+    fn best_seed(&self, d32: &[f32; 6], visited: &mut u32) -> (u32, f32) {
+        const L: usize = super::structure::SEED_LANES;
+        let mut best = [f32::NEG_INFINITY; L];
+        let mut at = [0u32; L];
+        for (b, block) in self.seed_blocks.iter().enumerate() {
+            let g = lanes(&block.0, d32);
+            for l in 0..L {
+                let better = g[l] > best[l];
+                best[l] = if better { g[l] } else { best[l] };
+                at[l] = if better { b as u32 } else { at[l] };
             }
         }
-        *visited += self.seeds.len() as u32;
-        best.0
+        let mut lane = 0;
+        for l in 1..L {
+            if best[l] > best[lane] {
+                lane = l;
+            }
+        }
+        *visited += self.seed_count;
+        (self.seeds[at[lane] as usize * L + lane], best[lane])
     }
 
     /// Locates the leaf whose cone holds `d` (scaled coordinates) with `locator`; a walk starts
@@ -258,14 +315,19 @@ impl Hierarchy {
             (Locator::Descent, _) => {
                 let leaf = self.descend(d, &mut visited);
                 // Ties among co-planar children can end the descent one facet off.
-                self.climb(d, leaf, &mut visited)
+                let d32 = d.map(|x| x as f32);
+                let here = dot32(&self.normal32(leaf), &d32);
+                self.climb(&d32, leaf, here, &mut visited)
             }
             (Locator::Walk, Some(s)) if (s as usize) < self.leaf_count() => {
-                self.climb(d, s, &mut visited)
+                let d32 = d.map(|x| x as f32);
+                let here = dot32(&self.normal32(s), &d32);
+                self.climb(&d32, s, here, &mut visited)
             }
             (Locator::Walk, _) => {
-                let seed = self.best_seed(d, &mut visited);
-                self.climb(d, seed, &mut visited)
+                let d32 = d.map(|x| x as f32);
+                let (seed, here) = self.best_seed(&d32, &mut visited);
+                self.climb(&d32, seed, here, &mut visited)
             }
         };
         (leaf, visited)
@@ -330,7 +392,8 @@ impl Hierarchy {
         }
         let set = &self.set;
         let m = set.contact_count();
-        let vertices = &self.leaf_vertices[location.leaf as usize];
+        let record = &self.leaf_records[location.leaf as usize];
+        let vertices = &record.vertices;
         let weights = location.weights.map(|x| x.max(0.0));
         for f in ws.forces.iter_mut() {
             *f = [0.0; 4];
@@ -348,7 +411,7 @@ impl Hierarchy {
             }
         }
         let upper = self.checked_sigma(d, &ws.forces)?;
-        let u = &self.leaf_normals[location.leaf as usize];
+        let u = &record.normal;
         let h = set.support_value(&nalgebra::Vector6::from(*u));
         let ud = dot(u, d);
         if !(h > 0.0 && ud > 0.0) {

@@ -388,7 +388,7 @@ impl Hierarchy {
         for i in 0..self.leaf_normals.len() {
             p.u32(leaf_facet[i]);
             self.leaf_walk[i].neighbours.iter().for_each(|v| p.u32(*v));
-            self.leaf_vertices[i].iter().for_each(|v| p.u32(*v));
+            self.leaf_records[i].vertices.iter().for_each(|v| p.u32(*v));
             p.f64(self.leaf_gap[i]);
             p.u32(u32::from(self.leaf_cone[i]));
         }

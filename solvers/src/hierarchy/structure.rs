@@ -61,14 +61,41 @@ pub(crate) struct StoredLeaf {
     pub(crate) cone: bool,
 }
 
-/// A leaf as the walk reads it: its normal rounded to `f32` (the walk only compares `uᵀd`; the
-/// plateau-aware finish and the certificate use the exact normal and inverse) and its neighbours,
-/// in one 64-byte cache line, since a walk's time is mostly waiting for its leaves' memory.
+/// Lanes of a [`SeedBlock`]: the seed scan evaluates eight seeds' `uᵀd` at once.
+pub(crate) const SEED_LANES: usize = 8;
+
+/// Eight seeds' normals in `f32`, component-major (`0[c][l]` is component `c` of lane `l`'s
+/// normal): the seed scan is one vectorized product per block, and its 64 seeds' normals fill 24
+/// consecutive cache lines.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct SeedBlock(pub(crate) [[f32; SEED_LANES]; 6]);
+
+/// A leaf as the walk reads it, in three consecutive cache lines: its six neighbours' normals
+/// rounded to `f32`, component-major (`around[c][k]` is component `c` of neighbour `k`'s normal),
+/// the neighbours' indices, and its vertices (so that the walk can fetch the vertex forces the
+/// certificate will read while it climbs). A climb step reads one node, not the seven of a node
+/// per leaf, since with the caches cold a walk's time is mostly waiting for memory. The walk only
+/// compares `uᵀd` (every value of a leaf is computed with the same `f32` operations from the same
+/// `f32` normal, wherever it is stored, so the comparisons are consistent); the plateau-aware
+/// finish and the certificate use the exact normal and inverse of the [`LeafRecord`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub(crate) struct WalkNode {
-    pub(crate) normal: [f32; 6],
+    pub(crate) around: [[f32; 6]; 6],
     pub(crate) neighbours: [u32; 6],
+    pub(crate) vertices: [u32; 6],
+}
+
+/// What the plateau-aware finish and the certificate read of a leaf, in six consecutive cache
+/// lines: the inverse of its vertex matrix (row-major; zero for a cone leaf), its exact normal and
+/// its vertices.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct LeafRecord {
+    pub(crate) inverse: [f64; 36],
+    pub(crate) normal: [f64; 6],
+    pub(crate) vertices: [u32; 6],
 }
 
 /// The prepared hierarchy of one grasp and magnitude: vertices with their forces, every facet
@@ -90,12 +117,11 @@ pub struct Hierarchy {
     pub(super) roots: u32,
     /// Facet → leaf index ([`NONE`] for deleted facets).
     pub(super) leaf_of: Vec<u32>,
-    /// Leaves: normal, neighbours (leaf indices), vertices, `V⁻¹` (row-major), certified gap.
+    /// Leaves: normals (contiguous, for the scans), what the walk reads ([`WalkNode`]), what the
+    /// finish and the certificate read ([`LeafRecord`]: `V⁻¹`, normal, vertices), certified gaps.
     pub(super) leaf_normals: Vec<[f64; 6]>,
-    /// What the walk reads, one cache line per leaf: the normal in `f32` and the neighbours.
     pub(super) leaf_walk: Vec<WalkNode>,
-    pub(super) leaf_vertices: Vec<[u32; 6]>,
-    pub(super) leaf_inverse: Vec<[f64; 36]>,
+    pub(super) leaf_records: Vec<LeafRecord>,
     pub(super) leaf_gap: Vec<f64>,
     /// Per leaf: a facet through the origin ([`Shape::Cone`]), whose stored normal is
     /// `CONE_SCALE · a_F/‖a_F‖` and whose inverse is not stored (its vertex matrix is singular).
@@ -103,10 +129,12 @@ pub struct Hierarchy {
     /// Whether any leaf is a cone leaf (false for force closure: the query never reads
     /// `leaf_cone` then).
     pub(super) has_cone: bool,
-    /// Leaf facets crossed by the seed directions, and their normals (`f32`) in one small
-    /// contiguous table that stays in cache across queries.
+    /// Leaf facets crossed by the seed directions (distinct), padded with copies of the first
+    /// to a whole number of [`SeedBlock`]s, and their `f32` normals in those blocks.
     pub(super) seeds: Vec<u32>,
-    pub(super) seed_normals: Vec<[f32; 6]>,
+    pub(super) seed_count: u32,
+    pub(super) seed_blocks: Vec<SeedBlock>,
+
     /// σ of the twelve axis points' answers (points `0..12`: `+e_k/σ` at `2k`, `−e_k/σ` at
     /// `2k + 1`), which cancel a refinement's residual; `None` unless [`Shape::ForceClosure`].
     pub(super) axis_sigma: Option<[f64; 12]>,
@@ -215,13 +243,13 @@ impl Hierarchy {
                 leaf_of: Vec::new(),
                 leaf_normals: Vec::new(),
                 leaf_walk: Vec::new(),
-                leaf_vertices: Vec::new(),
-                leaf_inverse: Vec::new(),
+                leaf_records: Vec::new(),
                 leaf_gap: Vec::new(),
                 leaf_cone: Vec::new(),
                 has_cone: false,
                 seeds: Vec::new(),
-                seed_normals: Vec::new(),
+                seed_count: 0,
+                seed_blocks: Vec::new(),
                 axis_sigma: None,
                 report,
             });
@@ -275,9 +303,7 @@ impl Hierarchy {
             *sigma = sign / points[j][k];
         }
         let mut leaf_normals = Vec::with_capacity(leaves.len());
-        let mut leaf_walk = Vec::with_capacity(leaves.len());
-        let mut leaf_vertices = Vec::with_capacity(leaves.len());
-        let mut leaf_inverse = Vec::with_capacity(leaves.len());
+        let mut leaf_records = Vec::with_capacity(leaves.len());
         let mut leaf_gap = Vec::with_capacity(leaves.len());
         let mut leaf_cone = Vec::with_capacity(leaves.len());
         for (i, leaf) in leaves.iter().enumerate() {
@@ -297,7 +323,7 @@ impl Hierarchy {
                     "leaf {i} names neighbours or vertices that do not exist"
                 ));
             }
-            let mut rows = [0.0; 36];
+            let mut inverse = [0.0; 36];
             if cone {
                 // A facet through the origin: no weights (its vertex matrix holds the origin), a
                 // normal that must give a direction.
@@ -313,20 +339,36 @@ impl Hierarchy {
                 };
                 for r in 0..6 {
                     for c in 0..6 {
-                        rows[6 * r + c] = inv[(r, c)];
+                        inverse[6 * r + c] = inv[(r, c)];
                     }
                 }
             }
             leaf_normals.push(normal);
-            leaf_walk.push(WalkNode {
-                normal: normal.map(|x| x as f32),
-                neighbours,
+            leaf_records.push(LeafRecord {
+                inverse,
+                normal,
+                vertices,
             });
-            leaf_vertices.push(vertices);
-            leaf_inverse.push(rows);
             leaf_gap.push(gap);
             leaf_cone.push(cone);
         }
+        let normal32 = |i: u32| leaf_normals[i as usize].map(|x| x as f32);
+        let leaf_walk = leaves
+            .iter()
+            .map(|leaf| {
+                let mut around = [[0.0; 6]; 6];
+                for (k, &n) in leaf.neighbours.iter().enumerate() {
+                    for (c, x) in normal32(n).into_iter().enumerate() {
+                        around[c][k] = x;
+                    }
+                }
+                WalkNode {
+                    around,
+                    neighbours: leaf.neighbours,
+                    vertices: leaf.vertices,
+                }
+            })
+            .collect();
         let has_cone = leaf_cone.iter().any(|&c| c);
         let mut hierarchy = Hierarchy {
             set,
@@ -340,23 +382,39 @@ impl Hierarchy {
             leaf_of,
             leaf_normals,
             leaf_walk,
-            leaf_vertices,
-            leaf_inverse,
+            leaf_records,
             leaf_gap,
             leaf_cone,
             has_cone,
             seeds: Vec::new(),
-            seed_normals: Vec::new(),
+            seed_count: 0,
+            seed_blocks: Vec::new(),
             axis_sigma: (shape == Shape::ForceClosure).then_some(axis_sigma),
             report,
         };
-        hierarchy.seeds = hierarchy.seed_facets(settings.seeds);
-        hierarchy.seed_normals = hierarchy
-            .seeds
-            .iter()
-            .map(|&s| hierarchy.leaf_walk[s as usize].normal)
+        let mut seeds = hierarchy.seed_facets(settings.seeds);
+        hierarchy.seed_count = seeds.len() as u32;
+        seeds.resize(seeds.len().div_ceil(SEED_LANES) * SEED_LANES, seeds[0]);
+        hierarchy.seed_blocks = seeds
+            .chunks(SEED_LANES)
+            .map(|lanes| {
+                let mut block = SeedBlock([[0.0; SEED_LANES]; 6]);
+                for (l, &s) in lanes.iter().enumerate() {
+                    for (c, x) in hierarchy.normal32(s).into_iter().enumerate() {
+                        block.0[c][l] = x;
+                    }
+                }
+                block
+            })
             .collect();
+        hierarchy.seeds = seeds;
         Ok(hierarchy)
+    }
+
+    /// A leaf's normal rounded to `f32`, as the walk and the seed scan compare it.
+    #[inline]
+    pub(super) fn normal32(&self, leaf: u32) -> [f32; 6] {
+        self.leaf_normals[leaf as usize].map(|x| x as f32)
     }
 
     /// The leaves crossed by `count` fixed directions: the twelve ±axes, then seeded random ones.
@@ -429,12 +487,11 @@ impl Hierarchy {
             + self.leaf_of.capacity() * 4
             + self.leaf_normals.capacity() * size_of::<[f64; 6]>()
             + self.leaf_walk.capacity() * size_of::<WalkNode>()
-            + self.leaf_vertices.capacity() * size_of::<[u32; 6]>()
-            + self.leaf_inverse.capacity() * size_of::<[f64; 36]>()
+            + self.leaf_records.capacity() * size_of::<LeafRecord>()
             + self.leaf_gap.capacity() * 8
             + self.leaf_cone.capacity()
             + self.seeds.capacity() * 4
-            + self.seed_normals.capacity() * size_of::<[f32; 6]>()
+            + self.seed_blocks.capacity() * size_of::<SeedBlock>()
     }
 
     /// The answers for the twelve ±axis wrenches (the initial polytope's vertices), which cancel
@@ -467,12 +524,13 @@ impl Hierarchy {
         inverse: &mut nalgebra::Matrix6<f64>,
     ) {
         let m = self.set.contact_count();
-        for (j, &v) in self.leaf_vertices[leaf as usize].iter().enumerate() {
+        let record = &self.leaf_records[leaf as usize];
+        for (j, &v) in record.vertices.iter().enumerate() {
             let v = v as usize;
             cols.set_column(j, &Wrench::from(self.points[v]));
             forces[j * m..(j + 1) * m].copy_from_slice(&self.forces[v * m..(v + 1) * m]);
         }
-        *inverse = nalgebra::Matrix6::from_row_slice(&self.leaf_inverse[leaf as usize]);
+        *inverse = nalgebra::Matrix6::from_row_slice(&record.inverse);
     }
 }
 
