@@ -17,10 +17,11 @@
 //! (a visibility walk, which on a plateau of equal `uᵀd` goes straight toward `d`), for at most
 //! [`PLATEAU_STEPS`] steps, then scans. Certification (see [`Hierarchy::certify`]) has the last word.
 //!
-//! For a grasp that is not force closure ([`Shape::Cone`](super::Shape::Cone), docs/method.md
-//! §7.8) the facets through the origin are leaves with the normal `CONE_SCALE · a_F/‖a_F‖`: the walk
-//! reaches one exactly when `d` is outside (or on the boundary of) the polytope's cone, and the
-//! location says so ([`Location::outside`]) instead of giving weights.
+//! The walk's data are laid out for cold caches (docs/method.md §7.6), since a climb step is a
+//! dependent round of memory latency: the seeds' `f32` normals in component-major blocks of eight,
+//! scanned eight at a time; one 64-byte walk node per leaf; one six-line record per leaf (inverse,
+//! exact normal, vertices) for the finish and the certificate, loaded while the climb is still
+//! under way, and the vertex forces loaded as soon as the record is there.
 
 use crate::model::{ScaledWrench, Wrench};
 
@@ -130,47 +131,50 @@ impl Hierarchy {
     }
 
     /// Greedy ascent of `uᵀd` over leaf adjacency from `leaf`, whose value is `here`: each step
-    /// reads one [`WalkNode`] (the neighbours' normals are inline) and moves to the best
-    /// neighbour while it is strictly better. Values only increase, so no leaf is visited twice.
-    /// Each leaf it reaches has its [`LeafRecord`](super::structure::LeafRecord) and vertex
-    /// forces fetched while the climb goes on (see [`Hierarchy::fetch`]): the last one is what
-    /// the finish and the certificate read next.
+    /// reads the six neighbours' [`WalkNode`]s and moves to the best while it is strictly better.
+    /// Values only increase, so no leaf is visited twice. Each leaf it reaches has its
+    /// [`LeafRecord`](super::structure::LeafRecord) fetched while the climb goes on (see
+    /// [`Hierarchy::fetch_record`]): the last one is what the finish reads next.
     #[inline]
     fn climb(&self, d32: &[f32; 6], mut leaf: u32, mut here: f32, visited: &mut u32) -> u32 {
         let walk = &self.leaf_walk;
         let mut touched = 0.0;
         for _ in 0..walk.len() {
-            let node = &walk[leaf as usize];
-            touched += self.fetch(leaf, &node.vertices);
-            let g = lanes(&node.around, d32);
-            let mut best = (6, here);
-            for (k, &x) in g.iter().enumerate() {
-                if x > best.1 {
-                    best = (k, x);
+            touched += self.fetch_record(leaf);
+            let mut best = (leaf, here);
+            for &n in &walk[leaf as usize].neighbours {
+                let g = dot32(&walk[n as usize].normal, d32);
+                if g > best.1 {
+                    best = (n, g);
                 }
             }
             *visited += 6;
-            if best.0 == 6 {
+            if best.0 == leaf {
                 break;
             }
-            leaf = node.neighbours[best.0];
-            here = best.1;
+            (leaf, here) = best;
         }
         std::hint::black_box(touched);
         leaf
     }
 
-    /// Reads one value from every cache line of a leaf's record and the first and last value of
-    /// each of its vertices' forces, and returns their sum, which means nothing: loads issued
-    /// early and not waited for, so that the lines are on their way while the walk decides where
-    /// to go (a prefetch without `unsafe`).
+    /// Reads one value from every cache line of a leaf's record and returns their sum, which
+    /// means nothing: loads issued early and not waited for, so that the lines are on their way
+    /// while the walk decides where to go (a prefetch without `unsafe`).
     #[inline]
-    fn fetch(&self, leaf: u32, vertices: &[u32; 6]) -> f64 {
+    fn fetch_record(&self, leaf: u32) -> f64 {
         let record = &self.leaf_records[leaf as usize];
-        let mut sum = (record.inverse[0] + record.inverse[8])
+        (record.inverse[0] + record.inverse[8])
             + (record.inverse[16] + record.inverse[24])
-            + (record.inverse[32] + record.normal[4]);
+            + (record.inverse[32] + record.normal[4])
+    }
+
+    /// The same for the first and last value of each vertex's forces (what the certificate
+    /// assembles), issued by the finish as soon as the leaf's record has arrived.
+    #[inline]
+    fn fetch_forces(&self, vertices: &[u32; 6]) -> f64 {
         let m = self.set.contact_count();
+        let mut sum = 0.0;
         if let Some(last) = m.checked_sub(1) {
             for &v in vertices {
                 let base = v as usize * m;
@@ -188,6 +192,7 @@ impl Hierarchy {
                 // Outside the polytope's cone (or on its boundary): no weights.
                 return Some((leaf, [0.0; 6]));
             }
+            std::hint::black_box(self.fetch_forces(&self.leaf_records[leaf as usize].vertices));
             let w = self.weights(leaf, d);
             let scale: f64 = w.iter().map(|x| x.abs()).sum();
             let (j, min) = w
@@ -316,12 +321,12 @@ impl Hierarchy {
                 let leaf = self.descend(d, &mut visited);
                 // Ties among co-planar children can end the descent one facet off.
                 let d32 = d.map(|x| x as f32);
-                let here = dot32(&self.normal32(leaf), &d32);
+                let here = dot32(&self.leaf_walk[leaf as usize].normal, &d32);
                 self.climb(&d32, leaf, here, &mut visited)
             }
             (Locator::Walk, Some(s)) if (s as usize) < self.leaf_count() => {
                 let d32 = d.map(|x| x as f32);
-                let here = dot32(&self.normal32(s), &d32);
+                let here = dot32(&self.leaf_walk[s as usize].normal, &d32);
                 self.climb(&d32, s, here, &mut visited)
             }
             (Locator::Walk, _) => {
@@ -424,5 +429,70 @@ impl Hierarchy {
             gap: upper / lower - 1.0,
             support: h,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Matrix6;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::Magnitude;
+    use crate::hierarchy::structure::SEED_LANES;
+    use crate::hierarchy::{HierarchySettings, build};
+    use crate::random::GraspSampler;
+    use crate::sampling::unit_wrench;
+
+    /// The derived leaf layout against the tables it comes from (records whose inverse inverts
+    /// the vertex matrix, walk nodes with the rounded normals), and the seed scan and the climb
+    /// against brute force over the same `f32` values: the blocked scan finds the best seed, and
+    /// the climb stops only where no neighbour is better.
+    #[test]
+    fn walk_layout_seed_scan_and_climb_match_brute_force() {
+        let grasps = GraspSampler::default().sample_many(7, 2).expect("grasps");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for s in &grasps {
+            for magnitude in [Magnitude::NormalSum, Magnitude::NormalMax] {
+                let settings = HierarchySettings {
+                    epsilon: Some(0.3),
+                    ..Default::default()
+                };
+                let h = build(&s.grasp, magnitude, &settings).expect("build");
+                for (i, node) in h.leaf_walk.iter().enumerate() {
+                    assert_eq!(h.leaf_records[i].normal, h.leaf_normals[i]);
+                    assert_eq!(node.normal, h.normal32(i as u32));
+                    let inverse = Matrix6::from_row_slice(&h.leaf_records[i].inverse);
+                    let v = Matrix6::from_fn(|r, c| {
+                        h.points[h.leaf_records[i].vertices[c] as usize][r]
+                    });
+                    assert!(
+                        h.is_cone_leaf(i as u32)
+                            || (inverse * v - Matrix6::identity()).amax() < 1e-3
+                    );
+                }
+                let n_seeds = h.seed_count as usize;
+                assert!(n_seeds > 0 && h.seeds.len() == h.seed_blocks.len() * SEED_LANES);
+                for _ in 0..200 {
+                    let d: [f64; 6] = unit_wrench(&mut rng).into();
+                    let d32 = d.map(|x| x as f32);
+                    let mut visited = 0;
+                    let (seed, value) = h.best_seed(&d32, &mut visited);
+                    let best = h.seeds[..n_seeds]
+                        .iter()
+                        .map(|&s| dot32(&h.normal32(s), &d32))
+                        .fold(f32::NEG_INFINITY, f32::max);
+                    assert_eq!(value, best);
+                    assert_eq!(dot32(&h.normal32(seed), &d32), best);
+                    assert_eq!(visited, n_seeds as u32);
+                    let leaf = h.climb(&d32, seed, value, &mut visited);
+                    let here = dot32(&h.normal32(leaf), &d32);
+                    assert!(here >= value);
+                    for &n in &h.leaf_walk[leaf as usize].neighbours {
+                        assert!(dot32(&h.normal32(n), &d32) <= here);
+                    }
+                }
+            }
+        }
     }
 }

@@ -71,20 +71,15 @@ pub(crate) const SEED_LANES: usize = 8;
 #[repr(C, align(64))]
 pub(crate) struct SeedBlock(pub(crate) [[f32; SEED_LANES]; 6]);
 
-/// A leaf as the walk reads it, in three consecutive cache lines: its six neighbours' normals
-/// rounded to `f32`, component-major (`around[c][k]` is component `c` of neighbour `k`'s normal),
-/// the neighbours' indices, and its vertices (so that the walk can fetch the vertex forces the
-/// certificate will read while it climbs). A climb step reads one node, not the seven of a node
-/// per leaf, since with the caches cold a walk's time is mostly waiting for memory. The walk only
-/// compares `uᵀd` (every value of a leaf is computed with the same `f32` operations from the same
-/// `f32` normal, wherever it is stored, so the comparisons are consistent); the plateau-aware
-/// finish and the certificate use the exact normal and inverse of the [`LeafRecord`].
+/// A leaf as the walk reads it: its normal rounded to `f32` (the walk only compares `uᵀd`; the
+/// plateau-aware finish and the certificate use the exact normal and inverse of the
+/// [`LeafRecord`]) and its neighbours, in one 64-byte cache line. A climb step reads the six
+/// neighbours' nodes at once: one round of memory latency a step, whatever the layout.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[repr(C, align(64))]
 pub(crate) struct WalkNode {
-    pub(crate) around: [[f32; 6]; 6],
+    pub(crate) normal: [f32; 6],
     pub(crate) neighbours: [u32; 6],
-    pub(crate) vertices: [u32; 6],
 }
 
 /// What the plateau-aware finish and the certificate read of a leaf, in six consecutive cache
@@ -352,21 +347,12 @@ impl Hierarchy {
             leaf_gap.push(gap);
             leaf_cone.push(cone);
         }
-        let normal32 = |i: u32| leaf_normals[i as usize].map(|x| x as f32);
         let leaf_walk = leaves
             .iter()
-            .map(|leaf| {
-                let mut around = [[0.0; 6]; 6];
-                for (k, &n) in leaf.neighbours.iter().enumerate() {
-                    for (c, x) in normal32(n).into_iter().enumerate() {
-                        around[c][k] = x;
-                    }
-                }
-                WalkNode {
-                    around,
-                    neighbours: leaf.neighbours,
-                    vertices: leaf.vertices,
-                }
+            .zip(&leaf_normals)
+            .map(|(leaf, normal)| WalkNode {
+                normal: normal.map(|x| x as f32),
+                neighbours: leaf.neighbours,
             })
             .collect();
         let has_cone = leaf_cone.iter().any(|&c| c);
