@@ -379,8 +379,11 @@ impl Hierarchy {
             report,
         };
         let mut seeds = hierarchy.seed_facets(settings.seeds);
+        let Some(&first) = seeds.first() else {
+            return bad("no seed facets".into());
+        };
         hierarchy.seed_count = seeds.len() as u32;
-        seeds.resize(seeds.len().div_ceil(SEED_LANES) * SEED_LANES, seeds[0]);
+        seeds.resize(seeds.len().div_ceil(SEED_LANES) * SEED_LANES, first);
         hierarchy.seed_blocks = seeds
             .chunks(SEED_LANES)
             .map(|lanes| {
