@@ -1,8 +1,8 @@
 #!/bin/sh
 # Regenerates results/2026-12-17-locate (issue 17, the hierarchy's locate + certify layout).
 # usage: run.sh BEFORE_DIR AFTER_DIR [ROUNDS]
-# Each *_DIR holds graspbench, examples/locate_profile and examples/hierarchy_profile
-# (binaries `locate_profile`, `hierarchy_profile`, `graspbench`) built from main (b2eb9d5) and from
+# Each *_DIR holds graspbench, examples/locate_profile and examples/bench_penalty
+# (binaries `graspbench`, `locate_profile`, `bench_penalty`) built from main (b2eb9d5) and from
 # this branch. Before/after alternate in every round; ratios are read within one run.
 set -e
 here=$(cd "$(dirname "$0")" && pwd)
@@ -50,6 +50,21 @@ for v in before after; do
         "--toggle-collect=*Hierarchy>::certify" "$d/locate_profile" $mag $mode $size > $f.log 2>&1
       echo "== $v $mag $mode (grasps x wrenches: $size)" >> "$out/callgrind.txt"
       callgrind_annotate --inclusive=yes --show=Ir,I1mr,D1mr,D1mw,DLmr $f.cg 2>/dev/null | grep -E "Events recorded|PROGRAM TOTALS|Hierarchy>::(locate|certify) \[" >> "$out/callgrind.txt"
+    done
+  done
+done
+
+# bench_penalty: the hierarchy and ray shooting under each surrounding of a timed call (hot, the
+# SOCP before each, the benchmark's references, the benchmark's rotation), 10 grasps x 200.
+: > "$out/bench_penalty.txt"
+for r in $(seq "$rounds"); do
+  for mag in normal-sum normal-max; do
+    for tol in 1e-2 1e-6; do
+      for v in before after; do
+        if [ $v = before ]; then d=$before; else d=$after; fi
+        echo "== $v r$r" >> "$out/bench_penalty.txt"
+        "$d/bench_penalty" $mag $tol >> "$out/bench_penalty.txt" 2>&1
+      done
     done
   done
 done

@@ -57,3 +57,34 @@ for line in cg:
         fn = "locate" if "::locate" in line else "certify"
         ir, i1, d1r, d1w, dl = vals[:5]
         print(f"{head:<44} {fn:<8} Ir {ir / n:7.0f}  I1 {i1 / n:5.1f}  D1 {(d1r + d1w) / n:5.1f}  L2 {dl / n:5.1f}")
+
+bp = out / "bench_penalty.txt"
+if bp.exists():
+    print()
+    print("bench_penalty (10 grasps x 200 wrenches; hierarchy µs and rs/hierarchy, median over rounds)")
+    table = {}
+    version = setting = None
+    for line in bp.read_text().splitlines():
+        if line.startswith("== "):
+            version = line.split()[1]
+        elif "tolerance" in line:
+            m = re.match(r"(normal-\w+), tolerance ([\de.+-]+),", line)
+            setting = f"{m[1]} {float(m[2]):.0e}"
+        else:
+            parts = line.split()
+            if len(parts) == 4 and parts[0] not in ("pass",):
+                table.setdefault((setting, parts[0], version), []).append((float(parts[1]), float(parts[3])))
+    passes = ["hot", "socp", "judge", "bench"]
+    print(f"{'setting':<18} " + " ".join(f"{p + ' H before→after':>24} {'rs/H':>11}" for p in passes))
+    for setting in sorted({k[0] for k in table}):
+        cells = []
+        for p in passes:
+            b = table.get((setting, p, "before"), [])
+            a = table.get((setting, p, "after"), [])
+            if b and a:
+                hb = statistics.median(x[0] for x in b)
+                ha = statistics.median(x[0] for x in a)
+                rb = statistics.median(x[1] for x in b)
+                ra = statistics.median(x[1] for x in a)
+                cells.append(f"{hb:>11.2f} → {ha:<10.2f} {rb:.2f}→{ra:.2f}")
+        print(f"{setting:<18} " + " ".join(f"{c:>36}" for c in cells))
