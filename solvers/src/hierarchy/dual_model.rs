@@ -253,7 +253,7 @@ fn centre_model(h: &Hierarchy, leaf: u32) -> Option<LeafModel> {
     }
     let set: &WrenchSet = &h.set;
     let m = set.contact_count();
-    let vertices = h.leaf_vertices[leaf as usize];
+    let vertices = h.leaf_records[leaf as usize].vertices;
     let mut centre = [0.0; 6];
     for &v in &vertices {
         for (c, x) in centre.iter_mut().zip(&h.points[v as usize]) {
@@ -471,7 +471,7 @@ mod tests {
                 if !model.has(leaf) {
                     continue;
                 }
-                let vertices = h.leaf_vertices[leaf as usize];
+                let vertices = h.leaf_records[leaf as usize].vertices;
                 let at = |weights: &[f64; 6]| {
                     let mut d = Wrench::zeros();
                     for (w, &v) in weights.iter().zip(&vertices) {
