@@ -76,19 +76,29 @@ impl Normalized {
         let k1 = -exponent(first);
         let w1 = wrench.map(|x| times_pow2(x, k1));
         let scaled = largest(&set.scale_wrench(&w1));
-        // The true scaled magnitude is `scaled · 2^-k1`, compared in logarithms so that it
-        // cannot overflow here either.
-        let log = scaled.log10() - f64::from(k1) * std::f64::consts::LOG10_2;
-        let (lo, hi) = (WRENCH_RANGE.start().log10(), WRENCH_RANGE.end().log10());
-        // Forces are reported in grasp units, where spin moments (and torques) are `L` times
-        // their scaled values: those must be in range too.
-        let length = set.grasp().frame().length.log10();
-        let in_range = |x: f64| (lo..=hi).contains(&x);
-        if !(scaled > 0.0 && scaled.is_finite() && in_range(log) && in_range(log + length)) {
-            return Err(SolverError::WrenchOutOfRange {
-                wrench: (*wrench).into(),
-                magnitude: log,
-            });
+        let length = set.grasp().frame().length;
+        // Far inside the range no logarithm is needed: with `|k1| ≤ 700` (a factor of at most
+        // 5.3e210), `scaled` within 1e±50 and `L` within 1e±10, the magnitude `scaled · 2^-k1`
+        // and its product with `L` lie within 1e±271, nine orders inside WRENCH_RANGE — far more
+        // than the rounding of the logarithms below, so both tests agree there.
+        let well_inside = k1.abs() <= 700
+            && (1e-50..=1e50).contains(&scaled)
+            && (1e-10..=1e10).contains(&length);
+        if !well_inside {
+            // The true scaled magnitude is `scaled · 2^-k1`, compared in logarithms so that it
+            // cannot overflow here either.
+            let log = scaled.log10() - f64::from(k1) * std::f64::consts::LOG10_2;
+            let (lo, hi) = (WRENCH_RANGE.start().log10(), WRENCH_RANGE.end().log10());
+            // Forces are reported in grasp units, where spin moments (and torques) are `L` times
+            // their scaled values: those must be in range too.
+            let length = length.log10();
+            let in_range = |x: f64| (lo..=hi).contains(&x);
+            if !(scaled > 0.0 && scaled.is_finite() && in_range(log) && in_range(log + length)) {
+                return Err(SolverError::WrenchOutOfRange {
+                    wrench: (*wrench).into(),
+                    magnitude: log,
+                });
+            }
         }
         let k2 = -exponent(scaled);
         Ok(Normalized {

@@ -196,6 +196,9 @@ pub struct ScaledContact {
     pub mu_spin: f64,
     /// The columns of `map` as plain arrays: the oracle's inner loops over them vectorize.
     columns: [[f64; 6]; 4],
+    /// The rows of `map` as plain arrays (`rows[r][k] = map[(r, k)]`): `Gᵀu` as four-wide
+    /// multiply-adds over them, each entry summed in the order of a dot product over a column.
+    rows: [[f64; 4]; 6],
     /// `G S Gᵀ` for each smooth [`Region`]'s curvature diagonal `S`.
     region_images: [Matrix6<f64>; 4],
     /// The same, as packed lower triangles (row-major, entry `(i, j ≤ i)` at `i(i+1)/2 + j`).
@@ -206,11 +209,13 @@ impl ScaledContact {
     /// A scaled contact from its map and coefficients.
     pub fn new(map: ContactMap, mu: f64, mu_spin: f64) -> ScaledContact {
         let columns = std::array::from_fn(|k| std::array::from_fn(|r| map[(r, k)]));
+        let rows = std::array::from_fn(|r| std::array::from_fn(|k| map[(r, k)]));
         let mut contact = ScaledContact {
             map,
             mu,
             mu_spin,
             columns,
+            rows,
             region_images: [Matrix6::zeros(); 4],
             region_packed: [[0.0; 21]; 4],
         };
@@ -229,9 +234,28 @@ impl ScaledContact {
         contact
     }
 
-    /// `c = G_iᵀu`.
+    /// `c = G_iᵀu`: entry k is `(G_0k u_0 + G_1k u_1) + (G_2k u_2 + G_3k u_3) + (G_4k u_4 + G_5k u_5)`,
+    /// computed for the four entries at once over the rows (the same sums, so the same bits, as
+    /// a dot product per column in that order; see [`ScaledContact::dual_by_columns`]).
     #[inline]
     fn dual(&self, u: &[f64; 6]) -> Vector4<f64> {
+        let g = &self.rows;
+        let pair = |a: usize| -> [f64; 4] {
+            std::array::from_fn(|k| g[a][k] * u[a] + g[a + 1][k] * u[a + 1])
+        };
+        let (p0, p1, p2) = (pair(0), pair(2), pair(4));
+        Vector4::new(
+            (p0[0] + p1[0]) + p2[0],
+            (p0[1] + p1[1]) + p2[1],
+            (p0[2] + p1[2]) + p2[2],
+            (p0[3] + p1[3]) + p2[3],
+        )
+    }
+
+    /// `c = G_iᵀu` as one dot product per column, the reference [`ScaledContact::dual`] must
+    /// reproduce bit for bit.
+    #[cfg(test)]
+    fn dual_by_columns(&self, u: &[f64; 6]) -> Vector4<f64> {
         let dot = |col: &[f64; 6]| {
             (col[0] * u[0] + col[1] * u[1])
                 + (col[2] * u[2] + col[3] * u[3])
@@ -256,7 +280,7 @@ impl ScaledContact {
 
     /// `h_{K_i}` and its maximizer for `c = G_iᵀu`, for the per-contact magnitude (3a) when
     /// `normal` is true, else (3b).
-    #[inline]
+    #[inline(always)]
     pub fn support(&self, c: &Vector4<f64>, normal: bool) -> (f64, [f64; 4]) {
         let (mu, mus) = (self.mu, self.mu_spin);
         if normal {
@@ -772,19 +796,24 @@ impl SupportOracle for WrenchSet {
         let normal = self.magnitude.is_normal();
         let mut wrench = [0.0; 6];
         if self.magnitude.is_sum() {
-            // conv(∪ G_i K_i): the support point is the best single contact's.
-            let mut best = (0.0, usize::MAX, [0.0; 4]);
+            // conv(∪ G_i K_i): the support point is the best single contact's. Only its
+            // maximizer is needed: the others' values alone are compared (the same function, so
+            // the same bits), and the best one's maximizer computed once from its kept dual.
+            let mut best = (0.0, usize::MAX, Vector4::zeros());
             for (i, c) in self.contacts.iter().enumerate() {
-                let (h, f) = c.support(&c.dual(&u), normal);
+                let dual = c.dual(&u);
+                let h = c.support(&dual, normal).0;
                 if h > best.0 {
-                    best = (h, i, f);
+                    best = (h, i, dual);
                 }
             }
             out.forces.iter_mut().for_each(|f| *f = [0.0; 4]);
             out.value = best.0;
             if best.1 != usize::MAX {
-                out.forces[best.1] = best.2;
-                self.contacts[best.1].add_wrench(&best.2, &mut wrench);
+                let c = &self.contacts[best.1];
+                let f = c.support(&best.2, normal).1;
+                out.forces[best.1] = f;
+                c.add_wrench(&f, &mut wrench);
             }
         } else {
             // Minkowski sum: every contact contributes its own maximizer.
@@ -893,13 +922,15 @@ impl ScaledContact {
 
 /// [`ScaledContact::cone_violation`] from the coefficients alone (scaled `mu_spin`).
 pub(crate) fn cone_violation(mu: f64, mu_spin: f64, f: &[f64; 4]) -> f64 {
-    let tangential = f[1].hypot(f[2]);
     let mut forbidden = 0.0;
     let mut q2 = 0.0;
     if mu > 0.0 {
+        // A plain square root of the sum of squares: `(tangential / μ)²` is formed anyway, so
+        // `hypot`'s guard against over- and underflow would buy nothing on this branch.
+        let tangential = (f[1] * f[1] + f[2] * f[2]).sqrt();
         q2 += (tangential / mu).powi(2);
     } else {
-        forbidden += tangential;
+        forbidden += f[1].hypot(f[2]);
     }
     if mu_spin > 0.0 {
         q2 += (f[3] / mu_spin).powi(2);
@@ -977,6 +1008,32 @@ mod tests {
         let b = DualBound::of(&soft, &u, &d);
         assert!(!b.proves_infeasible());
         assert!((b.lower_bound().unwrap() - 50.0).abs() < 1e-12);
+    }
+
+    /// `Gᵀu` over the rows is the per-column dot product bit for bit, on contacts of every kind
+    /// and directions over many scales (the oracle, the polish and stored hierarchies see the
+    /// same duals either way).
+    #[test]
+    fn the_row_dual_is_the_column_dual_bit_for_bit() {
+        let grasp = Grasp::new(vec![
+            Contact::new(0, [-1.0, 0.1, 0.0], [1.0, 0.0, 0.2], 0.5, 0.02).unwrap(),
+            Contact::new(1, [1.0, 0.0, 0.3], [-1.0, 0.1, 0.0], 0.8, 0.0).unwrap(),
+            Contact::new(2, [0.2, 3.0, -0.3], [0.0, -1.0, 0.1], 0.0, 0.0).unwrap(),
+        ])
+        .unwrap();
+        let set = WrenchSet::new(&grasp, Magnitude::NormalSum);
+        for c in set.contacts() {
+            for k in 0..2000 {
+                let t = k as f64 * 0.731;
+                let scale = 10f64.powi((k % 61) as i32 - 30);
+                let u: [f64; 6] =
+                    std::array::from_fn(|r| (t * (1.0 + r as f64 * 0.37)).sin() * scale);
+                let (a, b) = (c.dual(&u), c.dual_by_columns(&u));
+                for q in 0..4 {
+                    assert_eq!(a[q].to_bits(), b[q].to_bits(), "{u:?}");
+                }
+            }
+        }
     }
 
     /// The smooth value and maximizer `curvature_form` gives are `support`'s, bit for bit (the

@@ -62,6 +62,7 @@ use newton::ContactRole;
 
 mod basis;
 mod cholesky6;
+mod dense6;
 pub mod infeasible;
 pub mod newton;
 mod observe;
@@ -696,20 +697,23 @@ impl Workspace {
     }
 
     fn holds_real_solution(&self) -> bool {
-        let scale = self.lambda.abs().sum();
+        let scale = dense6::abs_sum(&self.lambda);
         !self.has_artificial_weight(scale) && self.lambda.min() >= -1e-9 * scale
     }
 
-    /// `answer = Σ_j λ_j⁺ f^(j)` over the real columns.
+    /// `answer = Σ_j λ_j⁺ f^(j)` over the real columns, summed over `j` in order.
     fn assemble_forces(&mut self) {
         let m = self.m;
-        self.answer.iter_mut().for_each(|f| *f = [0.0; 4]);
+        let answer = &mut self.answer[..m];
+        answer.iter_mut().for_each(|f| *f = [0.0; 4]);
         for j in 0..6 {
             let w = self.lambda[j];
             if self.artificial[j] || w <= 0.0 {
                 continue;
             }
-            for (t, f) in self.answer.iter_mut().zip(&self.forces[j * m..(j + 1) * m]) {
+            let column = &self.forces[j * m..(j + 1) * m];
+            for i in 0..m {
+                let (t, f) = (&mut answer[i], &column[i]);
                 for k in 0..4 {
                     t[k] += w * f[k];
                 }
@@ -822,9 +826,9 @@ impl Workspace {
         self.artificial[r] = false;
         self.cost[r] = 1.0;
         // u' = u + ((1 − uᵀs)/α_r) ρ_r keeps u'ᵀb_j = c_j and makes u'ᵀs = 1 (ρ_r: row r of B⁻¹).
-        let rho: Vector6<f64> = self.binv.row(r).transpose();
-        self.u += rho * ((1.0 - self.u.dot(&s)) / alpha[r]);
-        eta_update(&mut self.binv, r, alpha);
+        let rho = dense6::row(&self.binv, r);
+        dense6::update_dual(&mut self.u, &rho, &s, alpha[r]);
+        dense6::eta_update(&mut self.binv, r, alpha);
         self.updates += 1;
         self.iterations += 1;
         if self.updates >= refactor_every {
@@ -832,8 +836,8 @@ impl Workspace {
         }
         // Weights from the updated inverse, and the equilibrium residual they leave: updates in
         // an ill-conditioned basis drift, and a drifted basis is refactorized at once.
-        self.lambda = self.binv * d;
-        let residual = (self.cols * self.lambda - d).norm();
+        self.lambda = dense6::mul(&self.binv, d);
+        let residual = dense6::residual_norm(&self.cols, &self.lambda, d);
         if !(residual <= RESIDUAL_REFACTOR * d.norm()) {
             return self.refresh(d);
         }
@@ -1016,7 +1020,7 @@ impl Workspace {
             }};
         }
         loop {
-            let scale = self.lambda.abs().sum();
+            let scale = dense6::abs_sum(&self.lambda);
             let artificial = self.has_artificial_weight(scale);
             let u = self.u;
             // Price at the smoothed dual point (Wentges) first: its support point is taken if it
@@ -1025,7 +1029,7 @@ impl Workspace {
             if smooth > 0.0 && self.lower > 0.0 && !artificial {
                 let smoothed = self.best_dual * smooth + u * (1.0 - smooth);
                 self.price(oracle, &smoothed, d);
-                h = u.dot(&self.support.wrench);
+                h = dense6::dot(&u, &self.support.wrench);
             }
             if !(h > 1.0 + settings.tolerance * 1e-3) {
                 h = self.price(oracle, &u, d);
@@ -1109,7 +1113,7 @@ impl Workspace {
                 self.u = self.binv.tr_mul(&self.cost);
                 continue;
             }
-            let alpha = self.binv * self.support.wrench;
+            let alpha = dense6::mul(&self.binv, &self.support.wrench);
             let Some(r) = ratio_test(&self.lambda, &alpha) else {
                 restart_or!(LoopEnd::Numerical);
             };
@@ -1127,43 +1131,40 @@ impl Workspace {
     }
 }
 
-/// The eta update of `B⁻¹` when column `r` is replaced by a point with `α = B⁻¹s`:
-/// `B'⁻¹ = B⁻¹ − (α − e_r) ρ_rᵀ/α_r` (ρ_r: row r of `B⁻¹`), which divides row r by α_r and
-/// eliminates α from the others, as one branch-free rank-one update.
-fn eta_update(binv: &mut Matrix6<f64>, r: usize, alpha: &Vector6<f64>) {
-    let rho: Vector6<f64> = binv.row(r).transpose();
-    let mut shift = *alpha;
-    shift[r] -= 1.0;
-    binv.ger(-1.0 / alpha[r], &shift, &rho, 1.0);
-}
-
 /// Harris' two-pass ratio test for the entering column `alpha = B⁻¹s` at weights `lambda`: the
 /// leaving row. Pass one finds the largest step that keeps every weight above `−slack`; pass two,
 /// among the rows whose exact ratio is within that step, leaves the one with the largest pivot
 /// element — the numerically safest of the near-ties.
 fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
-    let scale = lambda.abs().sum();
-    let alpha_min = PIVOT * alpha.amax();
+    let scale = dense6::abs_sum(lambda);
+    let alpha_min = PIVOT * dense6::amax(alpha);
     let slack = FEASIBILITY * scale;
+    let (lambda, alpha) = (&lambda.data.0[0], &alpha.data.0[0]);
+    // Plain comparisons in place of `f64::max`/`min` (which also order NaNs): the same values
+    // for every number, and a NaN weight clips to 0 either way.
+    let weight = |j: usize| if lambda[j] > 0.0 { lambda[j] } else { 0.0 };
     let mut theta_max = f64::INFINITY;
     for j in 0..6 {
         if alpha[j] > alpha_min {
-            theta_max = theta_max.min((lambda[j].max(0.0) + slack) / alpha[j]);
+            let bound = (weight(j) + slack) / alpha[j];
+            if bound < theta_max {
+                theta_max = bound;
+            }
         }
     }
     if !theta_max.is_finite() {
         return None;
     }
-    let mut best: Option<usize> = None;
+    // A row's exact ratio is needed only when its pivot element beats the best so far.
+    let mut best = usize::MAX;
+    let mut best_alpha = f64::NEG_INFINITY;
     for j in 0..6 {
-        if alpha[j] > alpha_min
-            && lambda[j].max(0.0) / alpha[j] <= theta_max
-            && best.is_none_or(|b| alpha[j] > alpha[b])
-        {
-            best = Some(j);
+        if alpha[j] > alpha_min && alpha[j] > best_alpha && weight(j) / alpha[j] <= theta_max {
+            best = j;
+            best_alpha = alpha[j];
         }
     }
-    best
+    (best != usize::MAX).then_some(best)
 }
 
 /// `‖B‖₁ ‖B⁻¹‖₁` (NaN-safe: non-finite entries give infinity).
@@ -1205,7 +1206,7 @@ mod tests {
             });
             let alpha = binv * s;
             assert!(alpha[r].abs() > 1e-3, "a valid pivot");
-            eta_update(&mut binv, r, &alpha);
+            dense6::eta_update(&mut binv, r, &alpha);
             b.set_column(r, &s);
             let fresh = b.try_inverse().unwrap();
             let err = (binv - fresh).amax() / fresh.amax();
