@@ -5,7 +5,8 @@
 //!
 //! `cargo run --release -p grasp-solvers --example rs_profile [magnitude] [tolerance] [reps]`
 //! (defaults normal-sum, 1e-6, 1). Prints the mean iterations and oracle calls a query, and the
-//! median time a query over the repetitions.
+//! median and the smallest time a query over the repetitions (the smallest is the
+//! least disturbed by other processes).
 
 use std::time::Instant;
 
@@ -69,10 +70,11 @@ fn main() {
     times.sort_by(f64::total_cmp);
     println!(
         "{magnitude} {tolerance:e}: {:.0} queries, iterations {:.3}, oracle calls {:.3} a query, \
-         median {:.2} us a query",
+         median {:.2} us a query, min {:.2}",
         stats.2,
         stats.0 / stats.2,
         stats.1 / stats.2,
-        times[times.len() / 2]
+        times[times.len() / 2],
+        times[0]
     );
 }

@@ -796,24 +796,26 @@ impl SupportOracle for WrenchSet {
         let normal = self.magnitude.is_normal();
         let mut wrench = [0.0; 6];
         if self.magnitude.is_sum() {
-            // conv(∪ G_i K_i): the support point is the best single contact's. Only its
-            // maximizer is needed: the others' values alone are compared (the same function, so
-            // the same bits), and the best one's maximizer computed once from its kept dual.
-            let mut best = (0.0, usize::MAX, Vector4::zeros());
-            for (i, c) in self.contacts.iter().enumerate() {
-                let dual = c.dual(&u);
-                let h = c.support(&dual, normal).0;
-                if h > best.0 {
-                    best = (h, i, dual);
-                }
+            // conv(∪ G_i K_i): the support point is the best single contact's. Every contact's
+            // maximizer is written and all but the best one's cleared afterwards, with the best
+            // tracked by selects: which contact wins changes unpredictably from call to call,
+            // and a branch on it was mispredicted about once a call.
+            let mut best = usize::MAX;
+            let mut best_h = 0.0;
+            for ((i, c), slot) in self.contacts.iter().enumerate().zip(out.forces.iter_mut()) {
+                let (h, f) = c.support(&c.dual(&u), normal);
+                *slot = f;
+                let better = h > best_h;
+                best = if better { i } else { best };
+                best_h = if better { h } else { best_h };
             }
-            out.forces.iter_mut().for_each(|f| *f = [0.0; 4]);
-            out.value = best.0;
-            if best.1 != usize::MAX {
-                let c = &self.contacts[best.1];
-                let f = c.support(&best.2, normal).1;
-                out.forces[best.1] = f;
-                c.add_wrench(&f, &mut wrench);
+            for (i, f) in out.forces.iter_mut().enumerate() {
+                let keep = i == best;
+                *f = f.map(|x| if keep { x } else { 0.0 });
+            }
+            out.value = best_h;
+            if best != usize::MAX {
+                self.contacts[best].add_wrench(&out.forces[best], &mut wrench);
             }
         } else {
             // Minkowski sum: every contact contributes its own maximizer.

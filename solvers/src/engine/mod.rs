@@ -1140,31 +1140,44 @@ fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
     let alpha_min = PIVOT * dense6::amax(alpha);
     let slack = FEASIBILITY * scale;
     let (lambda, alpha) = (&lambda.data.0[0], &alpha.data.0[0]);
-    // Plain comparisons in place of `f64::max`/`min` (which also order NaNs): the same values
-    // for every number, and a NaN weight clips to 0 either way.
-    let weight = |j: usize| if lambda[j] > 0.0 { lambda[j] } else { 0.0 };
+    // Branch-free: whether a row is eligible (`α_j` above the pivot tolerance) is as good as
+    // random from pivot to pivot, and a mispredicted branch per row cost more than the divisions
+    // of every row (ineligible rows' quotients are computed and masked out). The minimum and
+    // the selection are plain comparisons, so NaNs are dropped as before.
+    let weight: [f64; 6] = std::array::from_fn(|j| if lambda[j] > 0.0 { lambda[j] } else { 0.0 });
+    let ratio: [f64; 6] = std::array::from_fn(|j| weight[j] / alpha[j]);
+    // (`black_box` keeps the compiler from moving the divisions back under branches on
+    // eligibility.)
+    let bound: [f64; 6] =
+        std::hint::black_box(std::array::from_fn(|j| (weight[j] + slack) / alpha[j]));
+    let eligible: [bool; 6] = std::array::from_fn(|j| alpha[j] > alpha_min);
     let mut theta_max = f64::INFINITY;
     for j in 0..6 {
-        if alpha[j] > alpha_min {
-            let bound = (weight(j) + slack) / alpha[j];
-            if bound < theta_max {
-                theta_max = bound;
-            }
-        }
+        let bound = select(eligible[j], bound[j], f64::INFINITY);
+        theta_max = if bound < theta_max { bound } else { theta_max };
     }
     if !theta_max.is_finite() {
         return None;
     }
-    // A row's exact ratio is needed only when its pivot element beats the best so far.
+    // Among the rows whose exact ratio is within that step, the largest pivot element (the
+    // first of equals).
     let mut best = usize::MAX;
     let mut best_alpha = f64::NEG_INFINITY;
     for j in 0..6 {
-        if alpha[j] > alpha_min && alpha[j] > best_alpha && weight(j) / alpha[j] <= theta_max {
-            best = j;
-            best_alpha = alpha[j];
-        }
+        let candidate = eligible[j] & (ratio[j] <= theta_max);
+        let a = select(candidate, alpha[j], f64::NEG_INFINITY);
+        let better = a > best_alpha;
+        best = if better { j } else { best };
+        best_alpha = if better { a } else { best_alpha };
     }
     (best != usize::MAX).then_some(best)
+}
+
+/// `if c { a } else { b }` by masks on the bits, which the compiler keeps free of branches.
+#[inline(always)]
+fn select(c: bool, a: f64, b: f64) -> f64 {
+    let mask = u64::from(c).wrapping_neg();
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 /// `‖B‖₁ ‖B⁻¹‖₁` (NaN-safe: non-finite entries give infinity).
