@@ -12,8 +12,8 @@ use std::time::Instant;
 
 use grasp_solvers::random::{GraspSampler, wrench_directions};
 use grasp_solvers::{
-    ForceDistributor, Magnitude, PreparedGrasp, RayShooting,
-    RayShootingSettings, Solution, Status, Wrench, ray_shooting::RayShootingPrepared,
+    ForceDistributor, Magnitude, PreparedGrasp, RayShooting, RayShootingSettings, Solution, Status,
+    Wrench, ray_shooting::RayShootingPrepared,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

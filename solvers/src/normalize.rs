@@ -81,9 +81,8 @@ impl Normalized {
         // 5.3e210), `scaled` within 1e±50 and `L` within 1e±10, the magnitude `scaled · 2^-k1`
         // and its product with `L` lie within 1e±271, nine orders inside WRENCH_RANGE — far more
         // than the rounding of the logarithms below, so both tests agree there.
-        let well_inside = k1.abs() <= 700
-            && (1e-50..=1e50).contains(&scaled)
-            && (1e-10..=1e10).contains(&length);
+        let well_inside =
+            k1.abs() <= 700 && (1e-50..=1e50).contains(&scaled) && (1e-10..=1e10).contains(&length);
         if !well_inside {
             // The true scaled magnitude is `scaled · 2^-k1`, compared in logarithms so that it
             // cannot overflow here either.

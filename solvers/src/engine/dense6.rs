@@ -117,7 +117,12 @@ pub(super) fn eta_update(binv: &mut Matrix6<f64>, r: usize, alpha: &Vector6<f64>
 /// The dual after the pivot on row `r`: `u' = u + ((1 − uᵀs)/α_r) ρ_r` (ρ_r the row of `B⁻¹`
 /// before the update), which keeps `u'ᵀb_j = c_j` for the staying columns and makes `u'ᵀs = 1`.
 #[inline]
-pub(super) fn update_dual(u: &mut Vector6<f64>, rho: &Vector6<f64>, s: &Vector6<f64>, alpha_r: f64) {
+pub(super) fn update_dual(
+    u: &mut Vector6<f64>,
+    rho: &Vector6<f64>,
+    s: &Vector6<f64>,
+    alpha_r: f64,
+) {
     let t = (1.0 - dot(u, s)) / alpha_r;
     let (u, rho) = (&mut u.data.0[0], &rho.data.0[0]);
     for k in 0..6 {
@@ -222,7 +227,11 @@ mod tests {
             update_dual(&mut u_fast, &rho, &s, alpha[r]);
             let mut u_plain = x;
             u_plain += rho * ((1.0 - u_plain.dot(&s)) / alpha[r]);
-            assert_eq!(bits(u_fast.as_slice()), bits(u_plain.as_slice()), "draw {k}");
+            assert_eq!(
+                bits(u_fast.as_slice()),
+                bits(u_plain.as_slice()),
+                "draw {k}"
+            );
         }
     }
 
@@ -247,7 +256,10 @@ mod tests {
             let fresh = b.try_inverse().unwrap();
             worst = worst.max(b.norm() * fresh.norm());
             let err = (binv - fresh).amax() / fresh.amax();
-            assert!(err < 1e-13 * worst, "step {step}: error {err:e}, worst cond {worst:e}");
+            assert!(
+                err < 1e-13 * worst,
+                "step {step}: error {err:e}, worst cond {worst:e}"
+            );
         }
     }
 }

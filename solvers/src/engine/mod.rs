@@ -31,7 +31,9 @@
 //! * **Numerics**: `B⁻¹` by rank-one (eta) updates, the weights recomputed from it at every pivot
 //!   with their residual checked, refactorized every `refactor_every` pivots or when that residual
 //!   grows; a basis with 1-norm condition number past 1e13 is singular. Harris' two-pass ratio
-//!   test. A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
+//!   test, free of data-dependent branches. The 6×6 arithmetic of a pivot is written out on plain
+//!   arrays (`dense6`), nalgebra's operations in nalgebra's order, so the iterates are the same
+//!   bits either way (docs/method.md §5.4 says what a pivot costs). A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
 //!   singular (or has no ratio-test row), restarts once from the artificial basis with plain
 //!   pricing, keeping its lower bound; the second time it ends `Stalled` or `NumericalFailure`.
 //!   When no improving point exists while the gap is open, rounding has the last word: `Stalled`
@@ -693,7 +695,12 @@ impl Workspace {
     }
 
     fn has_artificial_weight(&self, scale: f64) -> bool {
-        (0..6).any(|j| self.artificial[j] && self.lambda[j] > FEASIBILITY * scale)
+        // Without short-circuits: which columns are artificial, and how much weight they carry,
+        // changes from pivot to pivot, and branches on it were mispredicted.
+        let limit = FEASIBILITY * scale;
+        (0..6).fold(false, |any, j| {
+            any | (self.artificial[j] & (self.lambda[j] > limit))
+        })
     }
 
     fn holds_real_solution(&self) -> bool {
