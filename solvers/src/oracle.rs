@@ -1012,6 +1012,54 @@ mod tests {
         assert!((b.lower_bound().unwrap() - 50.0).abs() < 1e-12);
     }
 
+    /// A sum magnitude's support point is the best single contact's maximizer (the first of
+    /// equal values), every other contact's forces zero, bit for bit: the reference written with
+    /// a branch on each contact.
+    #[test]
+    fn the_sum_support_is_the_best_contacts_bit_for_bit() {
+        let grasp = Grasp::new(vec![
+            Contact::new(0, [-1.0, 0.1, 0.0], [1.0, 0.0, 0.2], 0.5, 0.02).unwrap(),
+            Contact::new(1, [1.0, 0.0, 0.3], [-1.0, 0.1, 0.0], 0.8, 0.0).unwrap(),
+            Contact::new(2, [0.2, 1.0, -0.3], [0.0, -1.0, 0.1], 0.0, 0.0).unwrap(),
+            // The first contact again: equal values, where the first must win.
+            Contact::new(3, [-1.0, 0.1, 0.0], [1.0, 0.0, 0.2], 0.5, 0.02).unwrap(),
+        ])
+        .unwrap();
+        let mut zero = 0;
+        for magnitude in [Magnitude::NormalSum, Magnitude::WeightedSum] {
+            let set = WrenchSet::new(&grasp, magnitude);
+            let normal = magnitude.is_normal();
+            let mut out = SupportPoint::new(4);
+            for k in 0..3000 {
+                let t = k as f64 * 0.917;
+                let u = Wrench::from_fn(|r, _| (t * (1.0 + r as f64 * 0.53)).sin());
+                set.support(&u, &mut out);
+                let mut best = (0.0, usize::MAX, [0.0; 4]);
+                for (i, c) in set.contacts().iter().enumerate() {
+                    let (h, f) = c.support(&c.dual(&(u.into())), normal);
+                    if h > best.0 {
+                        best = (h, i, f);
+                    }
+                }
+                assert_eq!(out.value.to_bits(), best.0.to_bits());
+                zero += usize::from(best.1 == usize::MAX);
+                let mut w = [0.0; 6];
+                for (i, f) in out.forces.iter().enumerate() {
+                    let expected = if i == best.1 { best.2 } else { [0.0; 4] };
+                    assert_eq!(f.map(f64::to_bits), expected.map(f64::to_bits), "{u:?}");
+                    if i == best.1 {
+                        set.contacts()[i].add_wrench(f, &mut w);
+                    }
+                }
+                assert_eq!(
+                    out.wrench.map(f64::to_bits),
+                    Wrench::from(w).map(f64::to_bits)
+                );
+            }
+        }
+        assert!(zero < 100, "most directions have a positive support value");
+    }
+
     /// `Gᵀu` over the rows is the per-column dot product bit for bit, on contacts of every kind
     /// and directions over many scales (the oracle, the polish and stored hierarchies see the
     /// same duals either way).

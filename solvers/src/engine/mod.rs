@@ -31,9 +31,7 @@
 //! * **Numerics**: `B⁻¹` by rank-one (eta) updates, the weights recomputed from it at every pivot
 //!   with their residual checked, refactorized every `refactor_every` pivots or when that residual
 //!   grows; a basis with 1-norm condition number past 1e13 is singular. Harris' two-pass ratio
-//!   test, free of data-dependent branches. The 6×6 arithmetic of a pivot is written out on plain
-//!   arrays (`dense6`), nalgebra's operations in nalgebra's order, so the iterates are the same
-//!   bits either way (docs/method.md §5.4 says what a pivot costs). A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
+//!   test, free of data-dependent branches (docs/method.md §5.4 says what a pivot costs). A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
 //!   singular (or has no ratio-test row), restarts once from the artificial basis with plain
 //!   pricing, keeping its lower bound; the second time it ends `Stalled` or `NumericalFailure`.
 //!   When no improving point exists while the gap is open, rounding has the last word: `Stalled`
@@ -64,7 +62,6 @@ use newton::ContactRole;
 
 mod basis;
 mod cholesky6;
-mod dense6;
 pub mod infeasible;
 pub mod newton;
 mod observe;
@@ -704,7 +701,7 @@ impl Workspace {
     }
 
     fn holds_real_solution(&self) -> bool {
-        let scale = dense6::abs_sum(&self.lambda);
+        let scale = self.lambda.abs().sum();
         !self.has_artificial_weight(scale) && self.lambda.min() >= -1e-9 * scale
     }
 
@@ -833,9 +830,9 @@ impl Workspace {
         self.artificial[r] = false;
         self.cost[r] = 1.0;
         // u' = u + ((1 − uᵀs)/α_r) ρ_r keeps u'ᵀb_j = c_j and makes u'ᵀs = 1 (ρ_r: row r of B⁻¹).
-        let rho = dense6::row(&self.binv, r);
-        dense6::update_dual(&mut self.u, &rho, &s, alpha[r]);
-        dense6::eta_update(&mut self.binv, r, alpha);
+        let rho: Vector6<f64> = self.binv.row(r).transpose();
+        self.u += rho * ((1.0 - self.u.dot(&s)) / alpha[r]);
+        eta_update(&mut self.binv, r, alpha);
         self.updates += 1;
         self.iterations += 1;
         if self.updates >= refactor_every {
@@ -843,8 +840,8 @@ impl Workspace {
         }
         // Weights from the updated inverse, and the equilibrium residual they leave: updates in
         // an ill-conditioned basis drift, and a drifted basis is refactorized at once.
-        self.lambda = dense6::mul(&self.binv, d);
-        let residual = dense6::residual_norm(&self.cols, &self.lambda, d);
+        self.lambda = self.binv * d;
+        let residual = (self.cols * self.lambda - d).norm();
         if !(residual <= RESIDUAL_REFACTOR * d.norm()) {
             return self.refresh(d);
         }
@@ -1027,7 +1024,7 @@ impl Workspace {
             }};
         }
         loop {
-            let scale = dense6::abs_sum(&self.lambda);
+            let scale = self.lambda.abs().sum();
             let artificial = self.has_artificial_weight(scale);
             let u = self.u;
             // Price at the smoothed dual point (Wentges) first: its support point is taken if it
@@ -1036,7 +1033,7 @@ impl Workspace {
             if smooth > 0.0 && self.lower > 0.0 && !artificial {
                 let smoothed = self.best_dual * smooth + u * (1.0 - smooth);
                 self.price(oracle, &smoothed, d);
-                h = dense6::dot(&u, &self.support.wrench);
+                h = u.dot(&self.support.wrench);
             }
             if !(h > 1.0 + settings.tolerance * 1e-3) {
                 h = self.price(oracle, &u, d);
@@ -1120,7 +1117,7 @@ impl Workspace {
                 self.u = self.binv.tr_mul(&self.cost);
                 continue;
             }
-            let alpha = dense6::mul(&self.binv, &self.support.wrench);
+            let alpha = self.binv * self.support.wrench;
             let Some(r) = ratio_test(&self.lambda, &alpha) else {
                 restart_or!(LoopEnd::Numerical);
             };
@@ -1143,8 +1140,8 @@ impl Workspace {
 /// among the rows whose exact ratio is within that step, leaves the one with the largest pivot
 /// element — the numerically safest of the near-ties.
 fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
-    let scale = dense6::abs_sum(lambda);
-    let alpha_min = PIVOT * dense6::amax(alpha);
+    let scale = lambda.abs().sum();
+    let alpha_min = PIVOT * alpha.amax();
     let slack = FEASIBILITY * scale;
     let (lambda, alpha) = (&lambda.data.0[0], &alpha.data.0[0]);
     // Branch-free: whether a row is eligible (`α_j` above the pivot tolerance) is as good as
@@ -1178,6 +1175,16 @@ fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
         best_alpha = if better { a } else { best_alpha };
     }
     (best != usize::MAX).then_some(best)
+}
+
+/// The eta update of `B⁻¹` when column `r` is replaced by a point with `α = B⁻¹s`:
+/// `B'⁻¹ = B⁻¹ − (α − e_r) ρ_rᵀ/α_r` (ρ_r: row r of `B⁻¹`), which divides row r by α_r and
+/// eliminates α from the others, as one branch-free rank-one update.
+fn eta_update(binv: &mut Matrix6<f64>, r: usize, alpha: &Vector6<f64>) {
+    let rho: Vector6<f64> = binv.row(r).transpose();
+    let mut shift = *alpha;
+    shift[r] -= 1.0;
+    binv.ger(-1.0 / alpha[r], &shift, &rho, 1.0);
 }
 
 /// `if c { a } else { b }` by masks on the bits, which the compiler keeps free of branches.
@@ -1226,13 +1233,86 @@ mod tests {
             });
             let alpha = binv * s;
             assert!(alpha[r].abs() > 1e-3, "a valid pivot");
-            dense6::eta_update(&mut binv, r, &alpha);
+            eta_update(&mut binv, r, &alpha);
             b.set_column(r, &s);
             let fresh = b.try_inverse().unwrap();
             let err = (binv - fresh).amax() / fresh.amax();
             assert!(err < 1e-12, "step {step}: relative error {err:e}");
             assert!((b * binv - Matrix6::identity()).amax() < 1e-12);
         }
+    }
+
+    /// The two-pass Harris test as it was written with branches and `f64::max`/`min`: the
+    /// reference the branch-free [`ratio_test`] must reproduce.
+    fn ratio_test_reference(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
+        let scale = lambda.abs().sum();
+        let alpha_min = PIVOT * alpha.amax();
+        let slack = FEASIBILITY * scale;
+        let mut theta_max = f64::INFINITY;
+        for j in 0..6 {
+            if alpha[j] > alpha_min {
+                theta_max = theta_max.min((lambda[j].max(0.0) + slack) / alpha[j]);
+            }
+        }
+        if !theta_max.is_finite() {
+            return None;
+        }
+        let mut best: Option<usize> = None;
+        for j in 0..6 {
+            if alpha[j] > alpha_min
+                && lambda[j].max(0.0) / alpha[j] <= theta_max
+                && best.is_none_or(|b| alpha[j] > alpha[b])
+            {
+                best = Some(j);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_branch_free_ratio_test_is_the_two_pass_test() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // Entries drawn from a small set of values so that ties, zero weights, zero and
+        // tiny pivot elements, exact near-ties within the slack and infinities are common.
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            0.5,
+            -1.0,
+            -3.0,
+            1e-14,
+            -1e-14,
+            1e-300,
+            3.0,
+            1.0 + 1e-13,
+            f64::INFINITY,
+        ];
+        let mut found = [0usize; 2];
+        for k in 0..200_000 {
+            let draw = |rng: &mut rand_chacha::ChaCha8Rng| {
+                if k % 2 == 0 {
+                    values[rng.random_range(0..values.len())]
+                } else {
+                    rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-3..4))
+                }
+            };
+            let lambda = Vector6::from_fn(|_, _| draw(&mut rng));
+            let alpha = Vector6::from_fn(|_, _| draw(&mut rng));
+            let expected = ratio_test_reference(&lambda, &alpha);
+            assert_eq!(
+                ratio_test(&lambda, &alpha),
+                expected,
+                "λ {lambda:?}, α {alpha:?}"
+            );
+            found[usize::from(expected.is_some())] += 1;
+        }
+        assert!(
+            found[0] > 1000 && found[1] > 1000,
+            "both outcomes drawn: {found:?}"
+        );
     }
 
     #[test]
