@@ -2,24 +2,29 @@
 # Issue 17, item 1 (ray shooting's pivots): instruction and mispredicted-branch counts of cold ray
 # shooting per query (callgrind, repeatable), in-process wall-clock A/B, and the benchmark's
 # socp/ray-shooting ratio, before and after. From the repository root:
-#   results/2026-12-17-pivots/run.sh BEFORE_DIR
-# BEFORE_DIR is a checkout of the branch's base with this branch's solvers/examples/rs_profile.rs
-# copied in, built with this repository's target directory, e.g.
-#   git worktree add --detach /tmp/before b2eb9d5 && cp solvers/examples/rs_profile.rs /tmp/before/solvers/examples/
-# (the example only calls the public API, so it builds against either version).
+#   results/2026-12-17-pivots/run.sh BEFORE_RS_PROFILE BEFORE_GRASPBENCH
+# the two binaries built at the branch's base (b2eb9d5) with this branch's example copied in, in
+# a target directory of their own, e.g.
+#   git worktree add --detach /tmp/before b2eb9d5
+#   cp solvers/examples/rs_profile.rs /tmp/before/solvers/examples/
+#   (cd /tmp/before && CARGO_TARGET_DIR=/tmp/before/target cargo build --release \
+#      -p grasp-solvers --example rs_profile && CARGO_TARGET_DIR=/tmp/before/target \
+#      cargo build --release -p grasp-workbench)
+#   run.sh /tmp/before/target/release/examples/rs_profile /tmp/before/target/release/graspbench
+# (not this repository's target directory: cargo names a path package's artifacts by its path
+# relative to the workspace, so two checkouts sharing one target directory overwrite each other's
+# and each may take the other's as fresh). The example only calls the public API, so it builds
+# against either version.
 set -euo pipefail
 OUT=results/2026-12-17-pivots/out
 mkdir -p "$OUT"
-BEFORE=${1:?a checkout of the base}
-TD=$PWD/target
-(cd "$BEFORE" && CARGO_TARGET_DIR=$TD cargo build --release -p grasp-solvers --example rs_profile \
-  && CARGO_TARGET_DIR=$TD cargo build --release -p grasp-workbench)
-cp "$TD/release/examples/rs_profile" "$OUT/rs_profile.before"
-cp "$TD/release/graspbench" "$OUT/graspbench.before"
+cp "${1:?rs_profile built at the base}" "$OUT/rs_profile.before"
+cp "${2:?graspbench built at the base}" "$OUT/graspbench.before"
 cargo build --release -p grasp-solvers --example rs_profile
 cargo build --release -p grasp-workbench
 cp target/release/examples/rs_profile "$OUT/rs_profile.after"
 cp target/release/graspbench "$OUT/graspbench.after"
+cmp -s "$OUT/rs_profile.before" "$OUT/rs_profile.after" && { echo "before = after: not rebuilt"; exit 1; }
 SETTINGS="normal-sum:1e-2 normal-sum:1e-6 normal-max:1e-2 normal-max:1e-6"
 # 1. callgrind: instructions (Ir) and simulated mispredicted conditional branches (Bcm) of the
 #    2000 queries (20 grasps x 100 wrenches, 4 contacts, the bench's draw), per query.
