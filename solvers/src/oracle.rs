@@ -1075,7 +1075,7 @@ mod tests {
         for c in set.contacts() {
             for k in 0..2000 {
                 let t = k as f64 * 0.731;
-                let scale = 10f64.powi((k % 61) as i32 - 30);
+                let scale = 10f64.powi(k % 61 - 30);
                 let u: [f64; 6] =
                     std::array::from_fn(|r| (t * (1.0 + r as f64 * 0.37)).sin() * scale);
                 let (a, b) = (c.dual(&u), c.dual_by_columns(&u));
