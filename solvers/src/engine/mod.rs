@@ -31,7 +31,7 @@
 //! * **Numerics**: `B⁻¹` by rank-one (eta) updates, the weights recomputed from it at every pivot
 //!   with their residual checked, refactorized every `refactor_every` pivots or when that residual
 //!   grows; a basis with 1-norm condition number past 1e13 is singular. Harris' two-pass ratio
-//!   test. A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
+//!   test, free of data-dependent branches (docs/method.md §5.4 says what a pivot costs). A solve whose bounds stop moving for [`STALL_PIVOTS`] pivots, or whose basis turns
 //!   singular (or has no ratio-test row), restarts once from the artificial basis with plain
 //!   pricing, keeping its lower bound; the second time it ends `Stalled` or `NumericalFailure`.
 //!   When no improving point exists while the gap is open, rounding has the last word: `Stalled`
@@ -692,7 +692,12 @@ impl Workspace {
     }
 
     fn has_artificial_weight(&self, scale: f64) -> bool {
-        (0..6).any(|j| self.artificial[j] && self.lambda[j] > FEASIBILITY * scale)
+        // Without short-circuits: which columns are artificial, and how much weight they carry,
+        // changes from pivot to pivot, and branches on it were mispredicted.
+        let limit = FEASIBILITY * scale;
+        (0..6).fold(false, |any, j| {
+            any | (self.artificial[j] & (self.lambda[j] > limit))
+        })
     }
 
     fn holds_real_solution(&self) -> bool {
@@ -700,16 +705,19 @@ impl Workspace {
         !self.has_artificial_weight(scale) && self.lambda.min() >= -1e-9 * scale
     }
 
-    /// `answer = Σ_j λ_j⁺ f^(j)` over the real columns.
+    /// `answer = Σ_j λ_j⁺ f^(j)` over the real columns, summed over `j` in order.
     fn assemble_forces(&mut self) {
         let m = self.m;
-        self.answer.iter_mut().for_each(|f| *f = [0.0; 4]);
+        let answer = &mut self.answer[..m];
+        answer.iter_mut().for_each(|f| *f = [0.0; 4]);
         for j in 0..6 {
             let w = self.lambda[j];
             if self.artificial[j] || w <= 0.0 {
                 continue;
             }
-            for (t, f) in self.answer.iter_mut().zip(&self.forces[j * m..(j + 1) * m]) {
+            let column = &self.forces[j * m..(j + 1) * m];
+            for i in 0..m {
+                let (t, f) = (&mut answer[i], &column[i]);
                 for k in 0..4 {
                     t[k] += w * f[k];
                 }
@@ -1127,6 +1135,48 @@ impl Workspace {
     }
 }
 
+/// Harris' two-pass ratio test for the entering column `alpha = B⁻¹s` at weights `lambda`: the
+/// leaving row. Pass one finds the largest step that keeps every weight above `−slack`; pass two,
+/// among the rows whose exact ratio is within that step, leaves the one with the largest pivot
+/// element — the numerically safest of the near-ties.
+fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
+    let scale = lambda.abs().sum();
+    let alpha_min = PIVOT * alpha.amax();
+    let slack = FEASIBILITY * scale;
+    let (lambda, alpha) = (&lambda.data.0[0], &alpha.data.0[0]);
+    // Branch-free: whether a row is eligible (`α_j` above the pivot tolerance) is as good as
+    // random from pivot to pivot, and a mispredicted branch per row cost more than the divisions
+    // of every row (ineligible rows' quotients are computed and masked out). The minimum and
+    // the selection are plain comparisons, so NaNs are dropped as before.
+    let weight: [f64; 6] = std::array::from_fn(|j| if lambda[j] > 0.0 { lambda[j] } else { 0.0 });
+    let ratio: [f64; 6] = std::array::from_fn(|j| weight[j] / alpha[j]);
+    // (`black_box` keeps the compiler from moving the divisions back under branches on
+    // eligibility.)
+    let bound: [f64; 6] =
+        std::hint::black_box(std::array::from_fn(|j| (weight[j] + slack) / alpha[j]));
+    let eligible: [bool; 6] = std::array::from_fn(|j| alpha[j] > alpha_min);
+    let mut theta_max = f64::INFINITY;
+    for j in 0..6 {
+        let bound = select(eligible[j], bound[j], f64::INFINITY);
+        theta_max = if bound < theta_max { bound } else { theta_max };
+    }
+    if !theta_max.is_finite() {
+        return None;
+    }
+    // Among the rows whose exact ratio is within that step, the largest pivot element (the
+    // first of equals).
+    let mut best = usize::MAX;
+    let mut best_alpha = f64::NEG_INFINITY;
+    for j in 0..6 {
+        let candidate = eligible[j] & (ratio[j] <= theta_max);
+        let a = select(candidate, alpha[j], f64::NEG_INFINITY);
+        let better = a > best_alpha;
+        best = if better { j } else { best };
+        best_alpha = if better { a } else { best_alpha };
+    }
+    (best != usize::MAX).then_some(best)
+}
+
 /// The eta update of `B⁻¹` when column `r` is replaced by a point with `α = B⁻¹s`:
 /// `B'⁻¹ = B⁻¹ − (α − e_r) ρ_rᵀ/α_r` (ρ_r: row r of `B⁻¹`), which divides row r by α_r and
 /// eliminates α from the others, as one branch-free rank-one update.
@@ -1137,33 +1187,11 @@ fn eta_update(binv: &mut Matrix6<f64>, r: usize, alpha: &Vector6<f64>) {
     binv.ger(-1.0 / alpha[r], &shift, &rho, 1.0);
 }
 
-/// Harris' two-pass ratio test for the entering column `alpha = B⁻¹s` at weights `lambda`: the
-/// leaving row. Pass one finds the largest step that keeps every weight above `−slack`; pass two,
-/// among the rows whose exact ratio is within that step, leaves the one with the largest pivot
-/// element — the numerically safest of the near-ties.
-fn ratio_test(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
-    let scale = lambda.abs().sum();
-    let alpha_min = PIVOT * alpha.amax();
-    let slack = FEASIBILITY * scale;
-    let mut theta_max = f64::INFINITY;
-    for j in 0..6 {
-        if alpha[j] > alpha_min {
-            theta_max = theta_max.min((lambda[j].max(0.0) + slack) / alpha[j]);
-        }
-    }
-    if !theta_max.is_finite() {
-        return None;
-    }
-    let mut best: Option<usize> = None;
-    for j in 0..6 {
-        if alpha[j] > alpha_min
-            && lambda[j].max(0.0) / alpha[j] <= theta_max
-            && best.is_none_or(|b| alpha[j] > alpha[b])
-        {
-            best = Some(j);
-        }
-    }
-    best
+/// `if c { a } else { b }` by masks on the bits, which the compiler keeps free of branches.
+#[inline(always)]
+fn select(c: bool, a: f64, b: f64) -> f64 {
+    let mask = u64::from(c).wrapping_neg();
+    f64::from_bits((a.to_bits() & mask) | (b.to_bits() & !mask))
 }
 
 /// `‖B‖₁ ‖B⁻¹‖₁` (NaN-safe: non-finite entries give infinity).
@@ -1212,6 +1240,79 @@ mod tests {
             assert!(err < 1e-12, "step {step}: relative error {err:e}");
             assert!((b * binv - Matrix6::identity()).amax() < 1e-12);
         }
+    }
+
+    /// The two-pass Harris test as it was written with branches and `f64::max`/`min`: the
+    /// reference the branch-free [`ratio_test`] must reproduce.
+    fn ratio_test_reference(lambda: &Vector6<f64>, alpha: &Vector6<f64>) -> Option<usize> {
+        let scale = lambda.abs().sum();
+        let alpha_min = PIVOT * alpha.amax();
+        let slack = FEASIBILITY * scale;
+        let mut theta_max = f64::INFINITY;
+        for j in 0..6 {
+            if alpha[j] > alpha_min {
+                theta_max = theta_max.min((lambda[j].max(0.0) + slack) / alpha[j]);
+            }
+        }
+        if !theta_max.is_finite() {
+            return None;
+        }
+        let mut best: Option<usize> = None;
+        for j in 0..6 {
+            if alpha[j] > alpha_min
+                && lambda[j].max(0.0) / alpha[j] <= theta_max
+                && best.is_none_or(|b| alpha[j] > alpha[b])
+            {
+                best = Some(j);
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn the_branch_free_ratio_test_is_the_two_pass_test() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // Entries drawn from a small set of values so that ties, zero weights, zero and
+        // tiny pivot elements, exact near-ties within the slack and infinities are common.
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            0.5,
+            -1.0,
+            -3.0,
+            1e-14,
+            -1e-14,
+            1e-300,
+            3.0,
+            1.0 + 1e-13,
+            f64::INFINITY,
+        ];
+        let mut found = [0usize; 2];
+        for k in 0..200_000 {
+            let draw = |rng: &mut rand_chacha::ChaCha8Rng| {
+                if k % 2 == 0 {
+                    values[rng.random_range(0..values.len())]
+                } else {
+                    rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-3..4))
+                }
+            };
+            let lambda = Vector6::from_fn(|_, _| draw(&mut rng));
+            let alpha = Vector6::from_fn(|_, _| draw(&mut rng));
+            let expected = ratio_test_reference(&lambda, &alpha);
+            assert_eq!(
+                ratio_test(&lambda, &alpha),
+                expected,
+                "λ {lambda:?}, α {alpha:?}"
+            );
+            found[usize::from(expected.is_some())] += 1;
+        }
+        assert!(
+            found[0] > 1000 && found[1] > 1000,
+            "both outcomes drawn: {found:?}"
+        );
     }
 
     #[test]
