@@ -13,6 +13,8 @@
 set -euo pipefail
 OUT=results/2026-12-17-final/out
 mkdir -p "$OUT"
+. results/provenance.sh
+provenance "$OUT/machine.txt" "before: ${1:-none}"
 cargo build --release -p grasp-workbench
 GB=target/release/graspbench
 BEFORE=${1:?a graspbench built at b2eb9d5}
