@@ -482,7 +482,8 @@ impl Hierarchy {
         &self.leaf_normals
     }
 
-    /// Bytes held by the structure's tables.
+    /// Bytes held by the structure's tables and its dual model (the model is computed after the
+    /// build, so the build's memory budget does not bound it).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         self.points.capacity() * size_of::<[f64; 6]>()
@@ -498,6 +499,7 @@ impl Hierarchy {
             + self.leaf_cone.capacity()
             + self.seeds.capacity() * 4
             + self.seed_blocks.capacity() * size_of::<SeedBlock>()
+            + self.dual_model.memory_bytes()
     }
 
     /// The answers for the twelve ±axis wrenches (the initial polytope's vertices), which cancel
