@@ -632,6 +632,8 @@ pub struct BenchLine {
     pub hierarchy_visited: f64,
     /// Median iterations of the hierarchy and of ray shooting.
     pub iterations: Vec<(String, f64)>,
+    /// How the calls were timed (`bench --order`, and `--repeat` when above one).
+    pub calls: String,
 }
 
 /// The bench summaries (`--format json`) in `dir`, by file name; empty when there are none.
@@ -674,6 +676,11 @@ pub fn hierarchy_bench(dir: &Path) -> Vec<BenchLine> {
             medians,
             hierarchy_visited,
             iterations,
+            calls: if summary.repeat > 1 {
+                format!("{}, fastest of {}", summary.order.name(), summary.repeat)
+            } else {
+                summary.order.name().to_string()
+            },
         });
     }
     out
@@ -682,7 +689,7 @@ pub fn hierarchy_bench(dir: &Path) -> Vec<BenchLine> {
 /// The hierarchy benchmark's lines as a Markdown table of medians and ratios.
 fn bench_table(bench: &[BenchLine]) -> String {
     let mut s = String::from(
-        "| file | magnitude | tolerance | SOCP µs | ray shooting µs | hierarchy µs | ray shooting / hierarchy | SOCP / hierarchy | hierarchy: facets visited, iterations |\n|---|---|---:|---:|---:|---:|---:|---:|---|\n",
+        "| file | calls | magnitude | tolerance | SOCP µs | ray shooting µs | hierarchy µs | ray shooting / hierarchy | SOCP / hierarchy | hierarchy: facets visited, iterations |\n|---|---|---|---:|---:|---:|---:|---:|---:|---|\n",
     );
     for b in bench {
         let get = |k: &str| b.medians.iter().find(|(s, _)| s == k).map(|(_, v)| *v);
@@ -693,8 +700,9 @@ fn bench_table(bench: &[BenchLine]) -> String {
         let socp = get("socp");
         let _ = writeln!(
             s,
-            "| `{}` | {} | {} | {} | {:.2} | {:.2} | {} | {} | {:.0}, {:.0} |",
+            "| `{}` | {} | {} | {} | {} | {:.2} | {:.2} | {} | {} | {:.0}, {:.0} |",
             b.file,
+            b.calls,
             b.magnitude,
             short(b.tolerance),
             socp.map_or("-".into(), |v| format!("{v:.1}")),
@@ -924,7 +932,7 @@ fn disagreement(
     if let Some(bench_dir) = bench_dir.filter(|_| !bench.is_empty()) {
         let _ = writeln!(
             s,
-            "The dedicated hierarchy benchmark (`{}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process, interleaved) says the same with more queries; its medians and ratios, read from its JSON summaries:\n",
+            "The dedicated hierarchy benchmark (`{}/`, `graspbench bench` over 20 grasps × 100 wrenches of 4 contacts, one process; the calls column says how each file timed them: interleaved with the other solvers, blocked per solver, or the fastest of R back-to-back calls) says the same with more queries; its medians and ratios, read from its JSON summaries:\n",
             bench_dir.display()
         );
         s += &bench_table(bench);
