@@ -7,14 +7,27 @@ use std::process::Command;
 const ROWS_HEAD: &str =
     "task,dataset,grasp,contacts,magnitude,run,solver,mode,query_kind,query,step,status";
 
+/// `graspbench bench ARGS --format json --raw RAW`, which must succeed: its stderr and its JSON
+/// summary.
+fn bench(args: &[&str], raw: &std::path::Path) -> (String, serde_json::Value) {
+    let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
+        .arg("bench")
+        .args(args)
+        .args(["--format", "json", "--raw", raw.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{stderr}");
+    (stderr, serde_json::from_slice(&out.stdout).unwrap())
+}
+
 #[test]
 fn raw_rows_are_sweep_rows_and_agree_with_the_summary() {
     let dir = std::env::temp_dir().join(format!("graspbench-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let raw = dir.join("rows.csv");
-    let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
-        .args([
-            "bench",
+    let (_, summary) = bench(
+        &[
             "--contacts",
             "4",
             "--grasps",
@@ -23,19 +36,9 @@ fn raw_rows_are_sweep_rows_and_agree_with_the_summary() {
             "5",
             "--solvers",
             "socp,ray-shooting",
-            "--format",
-            "json",
-            "--raw",
-            raw.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &raw,
     );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
 
     let text = std::fs::read_to_string(&raw).unwrap();
     assert!(
@@ -93,9 +96,8 @@ fn tail_columns_paper_variant_and_sampled_reference() {
     let dir = std::env::temp_dir().join(format!("graspbench-bench-tail-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let raw = dir.join("rows.csv");
-    let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
-        .args([
-            "bench",
+    let (stderr, summary) = bench(
+        &[
             "--grasps",
             "2",
             "--wrenches",
@@ -104,25 +106,11 @@ fn tail_columns_paper_variant_and_sampled_reference() {
             "ray-shooting,ray-shooting-paper",
             "--reference-every",
             "3",
-            "--format",
-            "json",
-            "--raw",
-            raw.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &raw,
     );
     // No progress bar when stderr is not a terminal.
-    assert!(
-        out.stderr.is_empty(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(stderr.is_empty(), "{stderr}");
     assert_eq!(summary["reference"]["every"], 3);
     assert_eq!(summary["reference"]["judged"], 10);
 
@@ -206,9 +194,8 @@ fn blocked_order_and_repeats_give_the_same_answers() {
     std::fs::create_dir_all(&dir).unwrap();
     let run = |order: &str, repeat: &str| {
         let raw = dir.join(format!("{order}-{repeat}.csv"));
-        let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
-            .args([
-                "bench",
+        let (_, summary) = bench(
+            &[
                 "--contacts",
                 "3",
                 "--grasps",
@@ -223,19 +210,9 @@ fn blocked_order_and_repeats_give_the_same_answers() {
                 order,
                 "--repeat",
                 repeat,
-                "--format",
-                "json",
-                "--raw",
-                raw.to_str().unwrap(),
-            ])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+            ],
+            &raw,
         );
-        let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         assert_eq!(summary["order"], order);
         assert_eq!(summary["repeat"].to_string(), repeat);
         let text = std::fs::read_to_string(&raw).unwrap();
