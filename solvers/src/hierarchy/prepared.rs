@@ -622,28 +622,26 @@ impl HierarchyPrepared {
         let mut attempt_steps = 0;
         // Newton first (docs/method.md §7.6): from the dual model's start for the located leaf
         // when asked and it has one, else from the facet; the engine if it fails.
+        // (`path` is never `Auto`: `Refine::choose` resolved it when the grasp was prepared.)
+        let from_facet = |r: &mut Refinement| {
+            r.facet_roles(set, &self.workspace.forces, &cert);
+            (dual, cert.upper)
+        };
         let start = match r.path {
             Refine::Pivots | Refine::Auto => None,
+            Refine::NewtonFacet => Some(from_facet(r)),
             Refine::NewtonModel => {
                 let mut u0 = Wrench::zeros();
-                h.dual_model()
-                    .start(
-                        set.magnitude().is_sum(),
-                        loc.leaf,
-                        &loc.weights,
-                        &mut u0,
-                        &mut r.roles,
-                    )
-                    .map(|sigma| (u0, sigma))
+                let model = h.dual_model().start(
+                    set.magnitude().is_sum(),
+                    loc.leaf,
+                    &loc.weights,
+                    &mut u0,
+                    &mut r.roles,
+                );
+                Some(model.map_or_else(|| from_facet(r), |sigma| (u0, sigma)))
             }
-            Refine::NewtonFacet => None,
-        }
-        .or_else(|| {
-            (r.path != Refine::Pivots).then(|| {
-                r.facet_roles(set, &self.workspace.forces, &cert);
-                (dual, cert.upper)
-            })
-        });
+        };
         if let Some((u0, sigma)) = start {
             let counted = Counted::new(set);
             let polished = r.newton_first(&counted, &d, &u0, sigma, &cert, h.axis_forces());
