@@ -273,8 +273,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     };
     let mut choices: Vec<(String, SolverChoice)> = Vec::new();
     for &k in &args.solvers {
-        let choice =
-            SolverChoice::new(k, &args.settings.common()).map_err(|e| format!("{k}: {e}"))?;
+        let choice = args.settings.choice(k).map_err(|e| format!("{k}: {e}"))?;
         choices.push((k.name().to_string(), choice));
         if args.trajectory.is_some()
             && let Some(warm) = choice.warm_started()

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use grasp_solvers::{HierarchySettings, Magnitude, SolverKind, Wrench};
+use grasp_solvers::hierarchy::Refine;
+use grasp_solvers::{HierarchySettings, Magnitude, SolverChoice, SolverError, SolverKind, Wrench};
 
 /// Minimum contact forces for multifingered grasps: solve one wrench, or benchmark methods.
 #[derive(Debug, Parser)]
@@ -151,6 +152,11 @@ pub struct SolverFlags {
     /// Target worst certified facet gap of the hierarchy's build.
     #[arg(long, value_name = "E", allow_hyphen_values = true, value_parser = parse_positive)]
     pub epsilon: Option<f64>,
+    /// How the hierarchy refines a located facet whose gap exceeds the tolerance: `auto` (the
+    /// measured choice per magnitude and tolerance), `pivots`, `newton-facet`, `newton-model`.
+    /// Every path is certified the same way; they differ in speed only.
+    #[arg(long, value_name = "PATH")]
+    pub refine: Option<Refine>,
 }
 
 impl SolverFlags {
@@ -187,7 +193,23 @@ impl SolverFlags {
                 );
             }
         }
+        if self.refine.is_some() && !solvers.contains(&SolverKind::Hierarchy) {
+            out.push(format!(
+                "--refine applies to the hierarchy only, not to {}: ignored",
+                names(solvers)
+            ));
+        }
         out
+    }
+
+    /// The method `kind` with these flags over its defaults ([`SolverChoice::new`] on
+    /// [`SolverFlags::common`], then `--refine` on the hierarchy's settings).
+    pub fn choice(&self, kind: SolverKind) -> Result<SolverChoice, SolverError> {
+        let mut choice = SolverChoice::new(kind, &self.common())?;
+        if let (SolverChoice::Hierarchy(s), Some(r)) = (&mut choice, self.refine) {
+            s.refine = r;
+        }
+        Ok(choice)
     }
 
     /// Prints [`SolverFlags::unused`] on stderr, one `graspbench: warning:` line each.

@@ -21,7 +21,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use grasp_solvers::{Grasp, Solution, SolverChoice, Verification, verify};
+use grasp_solvers::{Grasp, Solution, Verification, verify};
 
 use crate::cli::DrawArgs;
 use crate::plot::canvas::{PALETTE, colour, nice_step, plain};
@@ -653,7 +653,9 @@ pub fn run(args: &DrawArgs) -> Result<(), String> {
     let grasp = Grasp::load(&args.grasp).map_err(|e| e.to_string())?;
     let answer = match &args.wrench {
         Some(w) => {
-            let choice = SolverChoice::new(args.solver, &args.settings.common())
+            let choice = args
+                .settings
+                .choice(args.solver)
                 .map_err(|e| format!("{}: {e}", args.solver))?;
             let mut prepared = choice
                 .prepare(&grasp, args.magnitude)

@@ -1,7 +1,7 @@
 //! `graspbench solve`: minimum-σ forces for one grasp file and one wrench.
 
 use grasp_solvers::registry::SavedPreparationError;
-use grasp_solvers::{Grasp, PreparedGrasp, Solution, SolverChoice, Status, Verification, verify};
+use grasp_solvers::{Grasp, PreparedGrasp, Solution, Status, Verification, verify};
 use serde::Serialize;
 
 use crate::cli::{Format, SolveArgs};
@@ -21,7 +21,9 @@ struct Report<'a> {
 
 pub fn run(args: &SolveArgs) -> Result<(), String> {
     let grasp = Grasp::load(&args.grasp).map_err(|e| e.to_string())?;
-    let choice = SolverChoice::new(args.solver, &args.settings.common())
+    let choice = args
+        .settings
+        .choice(args.solver)
         .map_err(|e| format!("{}: {e}", args.solver))?;
     let mut prepared: Box<dyn PreparedGrasp> = match &args.hierarchy {
         Some(path) => choice

@@ -259,3 +259,66 @@ fn blocked_order_and_repeats_give_the_same_answers() {
     assert_eq!(a, b, "the order of the calls changed an answer");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--refine` chooses the hierarchy's refinement path: every path solves every query inside the
+/// SOCP reference's certified bounds (the reference judges each answer), the paths differ in the
+/// work they do (the pivots and a Newton start are counted differently), and the flag given to a
+/// run without the hierarchy is a one-line warning, not an error.
+#[test]
+fn refine_flag_chooses_the_path_and_every_path_is_certified() {
+    let dir = std::env::temp_dir().join(format!("graspbench-refine-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |refine: &str| {
+        let raw = dir.join(format!("{refine}.csv"));
+        let (_, summary) = bench(
+            &[
+                "--contacts",
+                "4",
+                "--grasps",
+                "2",
+                "--wrenches",
+                "12",
+                "--magnitude",
+                "normal-max",
+                "--tolerance",
+                "1e-6",
+                "--solvers",
+                "hierarchy",
+                "--refine",
+                refine,
+            ],
+            &raw,
+        );
+        assert_eq!(summary["reference"]["disagreements"], 0, "{refine}: {summary}");
+        assert_eq!(summary["reference"]["failures"], 0, "{refine}: {summary}");
+        let h = &summary["solvers"][0];
+        assert_eq!(h["solved"], h["cases"], "{refine}: {h}");
+        assert_eq!(h["cases"], 24, "{refine}: {h}");
+        let text = std::fs::read_to_string(&raw).unwrap();
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
+        let head = reader.headers().unwrap().clone();
+        let col = head.iter().position(|h| h == "iterations").unwrap();
+        reader
+            .records()
+            .map(|r| r.unwrap()[col].to_string())
+            .collect::<Vec<_>>()
+    };
+    let pivots = run("pivots");
+    let model = run("newton-model");
+    let facet = run("newton-facet");
+    assert_ne!(pivots, model, "--refine did not change the path");
+    assert_ne!(pivots, facet, "--refine did not change the path");
+
+    let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
+        .args(["bench", "--grasps", "1", "--wrenches", "2", "--solvers", "socp"])
+        .args(["--refine", "pivots", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--refine applies to the hierarchy only, not to socp: ignored"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
