@@ -271,7 +271,9 @@ impl Hierarchy {
     }
 
     /// The best seed leaf for `d` (in `f32`) and its value: the seed blocks scanned eight lanes
-    /// at a time, each lane keeping its best block.
+    /// at a time, each lane keeping its best block. (Always inlined: [`Hierarchy::locate`] keeps
+    /// the code it had before [`Hierarchy::seed_scan`] called it too.)
+    #[inline(always)]
     fn best_seed(&self, d32: &[f32; 6], visited: &mut u32) -> (u32, f32) {
         const L: usize = super::structure::SEED_LANES;
         let mut best = [f32::NEG_INFINITY; L];
@@ -311,7 +313,30 @@ impl Hierarchy {
         self.finish_location(d, leaf, visited, locator == Locator::Scan)
     }
 
-    /// The locator's leaf before the plateau-aware finish, and the facets it visited.
+    /// The seed scan alone ([`Hierarchy::best_seed`]): the best seed leaf for `d` (rounded to
+    /// `f32`), its value `u·d`, and the seeds compared. An observation hook: public only so that
+    /// `examples/stages.rs` can time a location's stages as prefixes of the real code.
+    pub fn seed_scan(&self, d: &ScaledWrench) -> (u32, f32, u32) {
+        let mut visited = 0;
+        let (leaf, value) = self.best_seed(&d.map(|x| x as f32), &mut visited);
+        (leaf, value, visited)
+    }
+
+    /// The locator's leaf before the plateau-aware finish (seed scan and climb for the walk), and
+    /// the facets it visited: [`Hierarchy::locate`] without its finish. An observation hook, as
+    /// [`Hierarchy::seed_scan`].
+    pub fn locate_unfinished(
+        &self,
+        d: &ScaledWrench,
+        locator: Locator,
+        start: Option<u32>,
+    ) -> (u32, u32) {
+        self.first_guess(d, locator, start)
+    }
+
+    /// The locator's leaf before the plateau-aware finish, and the facets it visited. (Always
+    /// inlined, as [`Hierarchy::best_seed`].)
+    #[inline(always)]
     fn first_guess(&self, d: &ScaledWrench, locator: Locator, start: Option<u32>) -> (u32, u32) {
         let mut visited = 0;
         let leaf = match (locator, start) {
