@@ -36,9 +36,11 @@ def parse(path):
         name = " ".join(stripped[9:])
         name = re.sub(r" \[[^\]]*\]$", "", name)
         fn = name.split(":", 1)[1] if ":" in name else name
+        # A function appears once per source file its inlined code came from, and once merged
+        # (the largest entry, which is its inclusive cost): keep the largest.
         acc = funcs.setdefault(fn, [0] * 9)
-        for i, v in enumerate(vals):
-            acc[i] += v
+        if vals[0] > acc[0]:
+            funcs[fn] = vals
     return queries, funcs
 
 

@@ -3,8 +3,8 @@
 # judged draw (examples/stages.rs; README.md says what each number is).
 #   run.sh [all|time|bench|cg|tables]   (default all; ROUNDS=2, CG_GRASPS=5, CG_WRENCHES=40)
 # time:  examples/stages cold and hot, every magnitude × tolerance, ROUNDS rounds, each run
-#        started when the 1-minute load is below 2.5 (or after 10 minutes of waiting); the load
-#        is written next to each output.
+#        started when the 1-minute load is below 2.5 (or after WAIT=120 s of waiting); the load
+#        is written at the top of each output.
 # bench: the judged command once per setting and round (graspbench at this tree).
 # cg:    callgrind with the cache simulator (cg.sh) on CG_GRASPS × CG_WRENCHES of the draw, cold and
 #        hot, hierarchy and ray shooting apart; LL = the L2 (512 KiB), and for the cold runs also
@@ -26,7 +26,7 @@ bin=$root/target/release/examples/stages
 settings="normal-sum:1e-2 normal-sum:1e-6 normal-max:1e-2 normal-max:1e-6"
 
 quiet() {
-  for _ in $(seq 600); do
+  for _ in $(seq "${WAIT:-120}"); do
     awk '{exit !($1 < 2.5)}' /proc/loadavg && break
     sleep 1
   done
@@ -55,8 +55,8 @@ if [ "$what" = all ] || [ "$what" = bench ]; then
       load=$(quiet)
       { echo "load $load at $(date -u +%H:%M:%S)"
         target/release/graspbench bench --contacts 4 --grasps 20 --wrenches 100 --magnitude "$mag" \
-          --tolerance "$tol" --solvers socp,ray-shooting,hierarchy; } >"$f.txt" 2>&1
-      echo "$f.txt (load $load)"
+          --tolerance "$tol" --solvers socp,ray-shooting,hierarchy --format json; } >"$f.json" 2>&1
+      echo "$f.json (load $load)"
     done
   done
 fi
