@@ -512,7 +512,16 @@ mod tests {
                     assert_eq!(value, best);
                     assert_eq!(dot32(&h.normal32(seed), &d32), best);
                     assert_eq!(visited, n_seeds as u32);
+                    // The observation hooks are the same computations: the seed scan, and the
+                    // location before its finish (which `locate` then finishes).
+                    assert_eq!(h.seed_scan(&d), (seed, value, n_seeds as u32));
+                    let (guess, guessed) = h.locate_unfinished(&d, Locator::Walk, None);
+                    assert_eq!(
+                        h.locate(&d, Locator::Walk, None),
+                        h.finish_location(&d, guess, guessed, false)
+                    );
                     let leaf = h.climb(&d32, seed, value, &mut visited);
+                    assert_eq!((leaf, visited), (guess, guessed));
                     let here = dot32(&h.normal32(leaf), &d32);
                     assert!(here >= value);
                     for &n in &h.leaf_walk[leaf as usize].neighbours {
