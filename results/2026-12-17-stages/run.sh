@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates results/2026-12-17-stages: where each solver's time goes, stage by stage, on the
 # judged draw (examples/stages.rs; README.md says what each number is).
-#   run.sh [all|time|bench|cg|tables]   (default all; ROUNDS=2, CG_GRASPS=5, CG_WRENCHES=40)
+#   run.sh [all|time|bench|cg|tables]   (default all; rounds FIRST=1 … ROUNDS=2, CG_GRASPS=5, CG_WRENCHES=40)
 # time:  examples/stages cold and hot, every magnitude × tolerance, ROUNDS rounds, each run
 #        started when the 1-minute load is below 2.5 (or after WAIT=120 s of waiting); the load
 #        is written at the top of each output.
@@ -34,7 +34,7 @@ quiet() {
 }
 
 if [ "$what" = all ] || [ "$what" = time ]; then
-  for r in $(seq "$ROUNDS"); do
+  for r in $(seq "${FIRST:-1}" "$ROUNDS"); do
     for s in $settings; do
       mag=${s%:*}; tol=${s#*:}
       for mode in cold hot; do
@@ -48,7 +48,7 @@ if [ "$what" = all ] || [ "$what" = time ]; then
 fi
 
 if [ "$what" = all ] || [ "$what" = bench ]; then
-  for r in $(seq "$ROUNDS"); do
+  for r in $(seq "${FIRST:-1}" "$ROUNDS"); do
     for s in $settings; do
       mag=${s%:*}; tol=${s#*:}
       f=$out/bench-$mag-$tol-r$r

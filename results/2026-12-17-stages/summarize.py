@@ -169,9 +169,9 @@ def main():
         loads = " / ".join(t["load"] for t in tc + th if t)
         print(f"## {mag} {tol}\n")
         print(f"Loads at the runs' starts (cold r1, r2, hot r1, r2): {loads}\n")
-        bs = [bench(mag, tol, r) for r in (1, 2)]
+        bs = [bench(mag, tol, r) for r in (1, 2, 3)]
         if any(bs):
-            print("The judged command (`graspbench bench … --solvers socp,ray-shooting,hierarchy`), round 1 / 2:")
+            print("The judged command (`graspbench bench … --solvers socp,ray-shooting,hierarchy`), round 1 / 2 / 3:")
             def bb(f):
                 return " / ".join(f(b) if b else "–" for b in bs)
             print(f"socp {bb(lambda b: fmt(b['socp'][0], 1))} µs, RS {bb(lambda b: fmt(b['ray-shooting'][0]))}, "

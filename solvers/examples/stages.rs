@@ -44,7 +44,8 @@
 //!     cargo run --release -p grasp-solvers --example stages -- MAGNITUDE TOL MODE [GRASPS] [WRENCHES]
 //!
 //! Prints the prefix medians, the stage increments and the refinement's split (µs, or
-//! per-query means of counts).
+//! per-query means of counts); `STAGES_CSV=path` also writes one row a query (the prefixes' times,
+//! the path, the counts and the trace's times).
 
 use std::sync::Arc;
 use std::time::Instant;
