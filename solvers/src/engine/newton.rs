@@ -58,6 +58,12 @@ const CANCELLED: f64 = 0.1;
 /// Backtracking halvings of a Newton step before the polish gives up.
 const HALVINGS: i32 = 3;
 
+/// Longest Newton step, relative to `|u|` (longer ones are cut to it).
+const TRUST: f64 = 0.5;
+
+/// Role changes [`Stop::certifying`] allows a polish ([`Stop::revisions`]).
+pub const REVISIONS: usize = 3;
+
 /// What a contact does at the optimum, as the polish is told (see the module docs): the active
 /// structure a start names.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,6 +126,9 @@ pub struct Workspace {
     maximizers: Vec<[f64; 4]>,
     /// Group of each contact (`usize::MAX`: not active).
     group: Vec<usize>,
+    /// Each contact's support value at the last evaluation (for an active contact its smooth
+    /// piece's, for a partial one the unclipped rim piece's).
+    values: Vec<f64>,
 }
 
 impl Workspace {
@@ -129,6 +138,7 @@ impl Workspace {
             forces: vec![[0.0; 4]; contacts],
             maximizers: vec![[0.0; 4]; contacts],
             group: vec![usize::MAX; contacts],
+            values: vec![0.0; contacts],
         }
     }
 
@@ -158,6 +168,10 @@ pub struct Stop<'a> {
     pub lower: f64,
     /// Answers for the twelve ±axis wrenches that cancel a residual.
     pub axes: Option<AxisForces<'a>>,
+    /// Role changes the polish may make when the start's roles turn out wrong (an active-set
+    /// update, see [`polish`]); 0 keeps the roles it was given (but for the full contacts of a
+    /// max magnitude found inactive, which are always moved below the maximum, twice at most).
+    pub revisions: usize,
 }
 
 /// Forces for the twelve ±axis wrenches of scaled coordinates: `forces[j·m..(j+1)·m]` produce
@@ -216,6 +230,7 @@ impl Stop<'_> {
             residual: (RESIDUAL_PER_GAP * gap).min(residual),
             lower,
             axes: None,
+            revisions: REVISIONS,
         }
     }
 }
@@ -232,6 +247,31 @@ pub struct Polished {
     pub sigma: Option<f64>,
     /// Newton steps taken.
     pub steps: usize,
+    /// Why the iteration ended.
+    pub ended: Ended,
+}
+
+/// Why a polish ended (for diagnosis: only [`Polished::sigma`] says whether it succeeded).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Ended {
+    /// The forces of an iterate met the [`Stop`].
+    Stopped,
+    /// The KKT residual reached rounding level (or was accepted at the step limit or at a step
+    /// that could not be taken).
+    Converged,
+    /// Converged, but a multiplier is negative (a contact named active or partial carries none)
+    /// or a partial multiplier exceeds σ (the contact is at the maximum).
+    Inadmissible,
+    /// An active contact at a kink, gone inactive, or a non-finite evaluation.
+    Kink,
+    /// A step lowered the certificate three halvings long.
+    Backtracking,
+    /// A step longer than `‖u‖`.
+    StepTooLong,
+    /// A factorization of the step failed (a degenerate structure).
+    Singular,
+    /// The step limit, with the residual above acceptance.
+    StepLimit,
 }
 
 /// The last accepted Newton iterate and the step taken from it, for backtracking.
@@ -304,8 +344,12 @@ pub fn polish<O: SupportOracle + ?Sized>(
     // A contact guessed at the maximum that turns out inactive is below it: it is moved to a
     // partial group of its own and the iteration restarts (at most twice).
     let mut moved = 0;
+    // Role changes made (at most `stop.revisions`), and a failure waiting for the evaluation of
+    // the point the polish fell back to, where the roles are revised or the polish gives up.
+    let mut revisions = 0;
+    let mut pending: Option<Ended> = None;
     let mut kkt = Kkt::new();
-    let converged = loop {
+    let ended = loop {
         match evaluate(oracle, d, &u, &mu, &target, groups, ws, &mut kkt) {
             Ok(()) => {}
             Err(Some(i)) if !sum && moved < 2 && groups < 6 => {
@@ -318,9 +362,21 @@ pub fn polish<O: SupportOracle + ?Sized>(
                 mu[0] = sigma;
                 accepted = None;
                 halvings = 0;
+                pending = None;
                 continue;
             }
-            Err(_) => break false,
+            Err(Some(i)) if sum && revisions < stop.revisions && groups > 1 => {
+                // An active contact of a sum magnitude gone inactive or onto a kink: idle from
+                // here on (an idle contact needs no smoothness).
+                revisions += 1;
+                let k = ws.group[i];
+                remove_group(k, usize::MAX, &mut ws.group, &mut mu, &mut target, &mut groups);
+                accepted = None;
+                halvings = 0;
+                pending = None;
+                continue;
+            }
+            Err(_) => break pending.unwrap_or(Ended::Kink),
         }
         if best.is_none_or(|b| kkt.merit > b.1) {
             best = Some((u, kkt.merit, kkt.support));
@@ -348,8 +404,20 @@ pub fn polish<O: SupportOracle + ?Sized>(
                     dual: u_best / support,
                     sigma: Some(sigma),
                     steps,
+                    ended: Ended::Stopped,
                 });
             }
+        }
+        if let Some(failure) = pending.take() {
+            // Back at the last accepted iterate after a failed step: change the roles there, or
+            // give up.
+            if revise(sum, true, ws, &mut mu, &mut target, &mut groups) {
+                revisions += 1;
+                accepted = None;
+                halvings = 0;
+                continue;
+            }
+            break failure;
         }
         if let Some(Accepted {
             u: u_prev,
@@ -362,7 +430,14 @@ pub fn polish<O: SupportOracle + ?Sized>(
         {
             // The step overshot: halve it.
             if halvings == HALVINGS {
-                break false;
+                if revisions < stop.revisions {
+                    pending = Some(Ended::Backtracking);
+                    (u, mu) = (u_prev, mu_prev);
+                    accepted = None;
+                    halvings = 0;
+                    continue;
+                }
+                break Ended::Backtracking;
             }
             halvings += 1;
             let t = 0.5f64.powi(halvings);
@@ -371,28 +446,63 @@ pub fn polish<O: SupportOracle + ?Sized>(
             continue;
         }
         halvings = 0;
+        if kkt.residual <= REVISE_AT
+            && !admissible(&mu, groups, sum)
+            && revisions < stop.revisions
+            && revise(sum, false, ws, &mut mu, &mut target, &mut groups)
+        {
+            // Nearly converged with a multiplier that is no force: the roles were wrong.
+            revisions += 1;
+            accepted = None;
+            continue;
+        }
         if kkt.residual <= CONVERGED {
-            break true;
+            break Ended::Converged;
         }
-        if steps >= max_steps {
-            break kkt.residual <= ACCEPTED;
-        }
-        let Some((du, dmu)) = newton_step(&kkt, groups) else {
-            break kkt.residual <= ACCEPTED;
+        let failure = if steps >= max_steps {
+            if kkt.residual <= ACCEPTED {
+                break Ended::Converged;
+            }
+            Ended::StepLimit
+        } else {
+            match newton_step(&kkt, groups) {
+                None if kkt.residual <= ACCEPTED => break Ended::Converged,
+                None => Ended::Singular,
+                Some((du, _)) if !du.norm().is_finite() => Ended::StepTooLong,
+                Some((mut du, mut dmu)) => {
+                    // A step longer than `u` leaves the region where the roles describe the
+                    // problem: it is cut to half of `|u|` (a trust region) and judged by the
+                    // certificate like any other.
+                    let (ud, uu) = (du.norm(), u.norm());
+                    if ud > TRUST * uu {
+                        let t = TRUST * uu / ud;
+                        du *= t;
+                        dmu *= t;
+                    }
+                    accepted = Some(Accepted {
+                        u,
+                        mu,
+                        merit: kkt.merit,
+                        du,
+                        dmu,
+                    });
+                    u += du;
+                    mu += dmu;
+                    steps += 1;
+                    continue;
+                }
+            }
         };
-        if !(du.norm() <= u.norm()) {
-            break false;
+        // A step that cannot be taken (or no step left): change the roles here, or give up.
+        if failure != Ended::StepLimit
+            && revisions < stop.revisions
+            && revise(sum, true, ws, &mut mu, &mut target, &mut groups)
+        {
+            revisions += 1;
+            accepted = None;
+            continue;
         }
-        accepted = Some(Accepted {
-            u,
-            mu,
-            merit: kkt.merit,
-            du,
-            dmu,
-        });
-        u += du;
-        mu += dmu;
-        steps += 1;
+        break failure;
     };
     let (u_best, lower, support) = best?;
     let mut out = Polished {
@@ -400,12 +510,132 @@ pub fn polish<O: SupportOracle + ?Sized>(
         dual: u_best / support,
         sigma: None,
         steps,
+        ended,
     };
     // Forces only from a converged evaluation at the current u (the maximizers in `ws` are its).
-    if converged && admissible(&mu, groups, sum) {
-        out.sigma = Some(assemble(set, &mu, ws));
+    if ended == Ended::Converged {
+        if admissible(&mu, groups, sum) {
+            out.sigma = Some(assemble(set, &mu, ws));
+        } else {
+            out.ended = Ended::Inadmissible;
+        }
     }
     Some(out)
+}
+
+/// Relative KKT residual below which a polish trusts the signs of its multipliers: a
+/// multiplier that is no force there means wrong roles ([`revise`]).
+const REVISE_AT: f64 = 1e-6;
+
+/// Removes multiplier group `k` of `groups`: its contacts go to group `to` (`usize::MAX`: idle;
+/// 0: the full group of a max magnitude), the later groups move down by one.
+fn remove_group(
+    k: usize,
+    to: usize,
+    group: &mut [usize],
+    mu: &mut Vector6<f64>,
+    target: &mut [f64; 6],
+    groups: &mut usize,
+) {
+    for g in group.iter_mut() {
+        if *g == k {
+            *g = to;
+        } else if *g != usize::MAX && *g > k {
+            *g -= 1;
+        }
+    }
+    for j in k..*groups - 1 {
+        mu[j] = mu[j + 1];
+        target[j] = target[j + 1];
+    }
+    mu[*groups - 1] = 0.0;
+    target[*groups - 1] = 1.0;
+    *groups -= 1;
+}
+
+/// One role change from the last evaluation (an active-set update), in order: the group whose
+/// multiplier is furthest from a force (negative: its contacts idle; a partial one above σ: at
+/// the maximum); with `stuck` (no step can be taken, or none improves the certificate), else
+/// an idle contact whose support value says it carries force at the optimum (sum magnitudes:
+/// above the active contacts'; max magnitudes: above zero), added with a small multiplier, and
+/// for a max magnitude the full contact nearest its boundary moved below the maximum. Whether a
+/// change was made.
+fn revise(
+    sum: bool,
+    stuck: bool,
+    ws: &mut Workspace,
+    mu: &mut Vector6<f64>,
+    target: &mut [f64; 6],
+    groups: &mut usize,
+) -> bool {
+    let scale = if sum {
+        mu.iter().take(*groups).map(|x| x.abs()).sum::<f64>()
+    } else {
+        mu[0].abs()
+    };
+    if !(scale > 0.0) {
+        return false;
+    }
+    // The worst multiplier.
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for k in (if sum { 0 } else { 1 })..*groups {
+        let (to, violation) = if mu[k] < 0.0 {
+            (usize::MAX, -mu[k])
+        } else if !sum && mu[k] > mu[0] {
+            (0, mu[k] - mu[0])
+        } else {
+            continue;
+        };
+        if worst.is_none_or(|w| violation > w.2) {
+            worst = Some((k, to, violation));
+        }
+    }
+    if let Some((k, to, _)) = worst
+        && (*groups > 1 || to == 0)
+    {
+        remove_group(k, to, &mut ws.group, mu, target, groups);
+        return true;
+    }
+    if !stuck || *groups == 6 {
+        return false;
+    }
+    // The idle contact with the largest support value, against the active ones'.
+    let (mut idle, mut active) = (None::<(usize, f64)>, 0.0f64);
+    let mut nearest_full: Option<(usize, f64)> = None;
+    let mut full = 0;
+    for (i, (&g, &h)) in ws.group.iter().zip(&ws.values).enumerate() {
+        if g == usize::MAX {
+            if idle.is_none_or(|b| h > b.1) {
+                idle = Some((i, h));
+            }
+        } else if target[g] != 0.0 {
+            active = active.max(h);
+            if !sum {
+                full += 1;
+                if nearest_full.is_none_or(|b| h < b.1) {
+                    nearest_full = Some((i, h));
+                }
+            }
+        }
+    }
+    let added = if sum {
+        idle.filter(|&(_, h)| h > active)
+            .map(|(i, _)| (i, 0.1 * scale / *groups as f64, 1.0))
+    } else {
+        idle.filter(|&(_, h)| h > 1e-12)
+            .map(|(i, _)| (i, 0.1 * scale, 0.0))
+            .or(nearest_full
+                .filter(|_| full > 1)
+                .map(|(i, _)| (i, 0.5 * scale, 0.0)))
+    };
+    let Some((i, multiplier, goal)) = added else {
+        return false;
+    };
+    ws.group[i] = *groups;
+    mu[*groups] = multiplier;
+    target[*groups] = goal;
+    *groups += 1;
+    true
 }
 
 /// The groups of `roles` (see [`polish`]) into `group` (one per contact, `usize::MAX` for an
@@ -574,6 +804,7 @@ fn evaluate<O: SupportOracle + ?Sized>(
             // Not in the active set: it only bounds the certificate.
             ws.maximizers[i] = [0.0; 4];
             let h = c.support(&dual, normal).0;
+            ws.values[i] = h;
             support = if sum {
                 f64::max(support, h)
             } else {
@@ -593,8 +824,9 @@ fn evaluate<O: SupportOracle + ?Sized>(
                 z,
             } => (h, f, alpha, region, z),
             // A full contact of a max magnitude gone inactive (or onto its boundary) is named,
-            // so that the caller can treat it as partial.
-            CurvatureForm::Inactive | CurvatureForm::Kink if !sum && !partial => {
+            // so that the caller can treat it as partial; so is an active contact of a sum
+            // magnitude, which the caller may make idle.
+            CurvatureForm::Inactive | CurvatureForm::Kink if !partial => {
                 return Err(Some(i));
             }
             _ => return Err(None),
@@ -612,6 +844,7 @@ fn evaluate<O: SupportOracle + ?Sized>(
             support + exact
         };
         ws.maximizers[i] = f;
+        ws.values[i] = h;
         // ∇h_i = G_i f, column by column of the contact map.
         let m = &c.map;
         let weight = mu[group];

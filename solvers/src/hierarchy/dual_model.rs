@@ -335,6 +335,7 @@ fn optimum(
         residual: 0.0,
         lower: 0.0,
         axes: None,
+        revisions: 0,
     };
     let optimal = |p: &newton::Polished| p.sigma.is_some_and(|s| s <= p.lower * (1.0 + 1e-9));
     // Newton straight from the facet first, with the roles its forces at `d` name (cheap when

@@ -228,6 +228,16 @@ pub struct QueryCounters {
     pub engine: usize,
 }
 
+/// What a failed Newton-first refinement leaves: its steps, and its best certified dual point
+/// (`h_W = 1`) with that certificate's lower bound `uᵀd`, the engine's first lower bound and
+/// smoothing centre when it beats the facet's.
+#[derive(Debug, Clone, Copy)]
+struct Failed {
+    steps: usize,
+    dual: Wrench,
+    lower: f64,
+}
+
 /// Scratch of the refinement, sized for one grasp.
 struct Refinement {
     settings: EngineSettings,
@@ -283,8 +293,13 @@ impl Refinement {
         sigma: f64,
         cert: &Certified,
         axes: Option<newton::AxisForces<'_>>,
-    ) -> Result<(f64, f64, usize), usize> {
-        let set = oracle.as_wrench_set().ok_or(0usize)?;
+    ) -> Result<(f64, f64, usize), Failed> {
+        let nothing = Failed {
+            steps: 0,
+            dual: *start,
+            lower: 0.0,
+        };
+        let set = oracle.as_wrench_set().ok_or(nothing)?;
         let tolerance = self.settings.tolerance;
         let stop = newton::Stop {
             axes,
@@ -300,17 +315,22 @@ impl Refinement {
             &stop,
             &mut self.newton,
         )
-        .ok_or(0usize)?;
+        .ok_or(nothing)?;
         let lower = p.lower.max(cert.lower);
+        let failed = Failed {
+            steps: p.steps,
+            dual: p.dual,
+            lower: p.lower,
+        };
         let sigma = p
             .sigma
             .filter(|&s| s <= lower * (1.0 + tolerance))
-            .ok_or(p.steps)?;
+            .ok_or(failed)?;
         let check = verify_scaled(set, d, self.newton.forces());
         if check.residual <= ANSWER_RESIDUAL && check.cone_violation <= ANSWER_CONE {
             Ok((sigma, lower, p.steps))
         } else {
-            Err(p.steps)
+            Err(failed)
         }
     }
 
@@ -620,6 +640,9 @@ impl HierarchyPrepared {
         let r = &mut self.refinement;
         let dual = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
         let mut attempt_steps = 0;
+        // The engine's first lower bound and smoothing centre: the facet's certificate, or a
+        // failed Newton start's best certificate when that is better.
+        let (mut dual, mut lower) = (dual, cert.lower);
         // Newton first (docs/method.md §7.6): from the dual model's start for the located leaf
         // when asked and it has one, else from the facet; the engine if it fails.
         // (`path` is never `Auto`: `Refine::choose` resolved it when the grasp was prepared.)
@@ -664,16 +687,18 @@ impl HierarchyPrepared {
                     out.set_time(start_time.elapsed());
                     return Ok(());
                 }
-                Err(steps) => {
-                    attempt_steps = steps;
+                Err(failed) => {
+                    attempt_steps = failed.steps;
                     self.counters.newton_failed += 1;
+                    if failed.lower > lower {
+                        (dual, lower) = (failed.dual, failed.lower);
+                    }
                 }
             }
         }
         // Refine: the engine from the located facet, its basis and stored inverse, with the
         // facet's certificate as the first lower bound (docs/method.md §7.6).
         h.leaf_factored(loc.leaf, &mut r.cols, &mut r.column_forces, &mut r.inverse);
-        let lower = cert.lower;
         let calls = out.oracle_calls;
         let report = engine::shoot(
             set,
