@@ -16,7 +16,9 @@ use std::time::Instant;
 
 use grasp_solvers::engine::newton::{self, ContactRole};
 use grasp_solvers::engine::{self, EngineSettings, Start, Workspace};
-use grasp_solvers::hierarchy::{HierarchySettings, QueryWorkspace, Refine, build};
+use grasp_solvers::hierarchy::{
+    HierarchySettings, QueryWorkspace, Refine, build, first_newton_budget,
+};
 use grasp_solvers::random::{GraspSampler, wrench_directions};
 use grasp_solvers::{
     ForceDistributor, HierarchyPrepared, Magnitude, RayShooting, RayShootingSettings, verify, PreparedGrasp, Solution, Status, SupportOracle, Wrench,
@@ -66,8 +68,12 @@ fn main() {
     let path = settings
         .refine
         .choose(magnitude, tolerance, settings.newton_below);
-    let steps_limit = std::env::var("STEPS").map_or(EngineSettings::default().newton_steps, |s| s.parse().expect("steps"));
+    // The start as main (20c5843) polished it: the engine's steps, no role changes; and with
+    // this branch's budget for the magnitude (`first_newton_budget`).
+    let steps_limit = EngineSettings::default().newton_steps;
+    let (branch_steps, branch_revisions) = first_newton_budget(magnitude, steps_limit);
     let mut outcome: BTreeMap<String, usize> = BTreeMap::new();
+    let mut outcome_branch: BTreeMap<String, usize> = BTreeMap::new();
     let mut mismatch: BTreeMap<String, usize> = BTreeMap::new();
     let mut control_roles: BTreeMap<String, usize> = BTreeMap::new();
     let mut control_point: BTreeMap<String, usize> = BTreeMap::new();
@@ -79,6 +85,8 @@ fn main() {
     let mut examples: Vec<String> = vec![];
     let (mut t_rs, mut t_h, mut all_iters) = (vec![], vec![], vec![]);
     let mut fallback = vec![];
+    let mut kinks: BTreeMap<String, usize> = BTreeMap::new();
+    let mut worst: Vec<(usize, f64)> = vec![];
     for (g, s) in grasps.iter().enumerate() {
         let h = Arc::new(build(&s.grasp, magnitude, &settings).expect("build"));
         let set = h.wrench_set();
@@ -171,12 +179,16 @@ fn main() {
                 }
                 _ => facet(&mut roles),
             };
-            let stop = newton::Stop {
-                axes: h.axis_forces(),
-                ..newton::Stop::certifying(tolerance, cert.lower, 5e-11)
-            };
-            let run = |u: &Wrench, roles: &[ContactRole], nws: &mut newton::Workspace| {
-                let p = newton::polish(set, &d, u, roles, sigma0, steps_limit, &stop, nws);
+            let run = |u: &Wrench,
+                       roles: &[ContactRole],
+                       nws: &mut newton::Workspace,
+                       (steps, revisions): (usize, usize)| {
+                let stop = newton::Stop {
+                    axes: h.axis_forces(),
+                    revisions,
+                    ..newton::Stop::certifying(tolerance, cert.lower, 5e-11)
+                };
+                let p = newton::polish(set, &d, u, roles, sigma0, steps, &stop, nws);
                 match p {
                     None => ("no-roles".to_string(), 0),
                     Some(p) => {
@@ -193,8 +205,40 @@ fn main() {
                     }
                 }
             };
-            let (name, _) = run(&u0, &roles, &mut nws);
+            let (branch, _) = run(&u0, &roles, &mut nws, (branch_steps, branch_revisions));
+            *outcome_branch.entry(branch).or_default() += 1;
+            let (name, _) = run(&u0, &roles, &mut nws, (steps_limit, 0));
             *outcome.entry(name.clone()).or_default() += 1;
+            engine::shoot(set, &d, Start::Cold, &exact_settings, &mut ews, &mut ()).expect("exact");
+            roles_of(set, ews.forces(), &mut exact_roles);
+            // How near the exact optimum is to a kink of an active contact's support function
+            // (the widest relative width at which `curvature_form` calls it one).
+            {
+                let u_star = *ews.best_dual();
+                let normal = magnitude.is_normal();
+                let mut nearest = f64::INFINITY;
+                for (c, r) in set.contacts().iter().zip(&exact_roles) {
+                    if matches!(r, ContactRole::Idle) {
+                        continue;
+                    }
+                    let partial = matches!(r, ContactRole::BelowMaximum { .. });
+                    let dual = c.dual_of(&u_star);
+                    for width in [1e-1, 3e-2, 1e-2, 3e-3, 1e-3, 1e-4, 1e-5, 1e-6] {
+                        let form = c.curvature_form(&dual, normal, width, partial);
+                        if matches!(form, grasp_solvers::oracle::CurvatureForm::Smooth { .. }) {
+                            continue;
+                        }
+                        nearest = nearest.min(width);
+                    }
+                }
+                let key = if nearest.is_finite() {
+                    format!("kink within {nearest:.0e}")
+                } else {
+                    "no kink within 1e-1".to_string()
+                };
+                *kinks.entry(format!("{} {key}", if name == "ok" { "ok" } else { "failed" })).or_default() += 1;
+                worst.push((out.iterations, nearest));
+            }
             if name == "ok" {
                 total_ok_iters.push(out.iterations);
                 continue;
@@ -273,17 +317,26 @@ fn main() {
             }
             // Controls: the exact roles (with the exact multipliers) from the same point; the
             // exact dual point with the start's roles.
-            let (n1, _) = run(&u0, &exact_roles, &mut nws);
+            let (n1, _) = run(&u0, &exact_roles, &mut nws, (steps_limit, 0));
             *control_roles.entry(n1).or_default() += 1;
             let u_star = *ews.best_dual();
-            let (n2, _) = run(&u_star, &roles, &mut nws);
+            let (n2, _) = run(&u_star, &roles, &mut nws, (steps_limit, 0));
             *control_point.entry(n2).or_default() += 1;
         }
         last_counters = *hp.counters();
     }
     println!("{magnitude} tol {tolerance:e} path {path}: {refined} refined, {from_model} from the model");
-    println!("outcome of the start: {outcome:?}");
+    println!("outcome of the start, {steps_limit} steps and no role changes (main): {outcome:?}");
+    println!(
+        "outcome of the start, {branch_steps} steps and {branch_revisions} role changes (this branch): {outcome_branch:?}"
+    );
     println!("failing starts, roles start->exact per contact: {mismatch:?}");
+    println!("nearest kink of an active contact at the exact optimum (exact roles): {kinks:?}");
+    worst.sort_by(|a, b| b.0.cmp(&a.0));
+    println!(
+        "the 30 most iterations and the nearest kink there: {:?}",
+        worst.iter().take(30).map(|(i, k)| format!("{i}@{k:.0e}")).collect::<Vec<_>>()
+    );
     println!("control, same point with the exact roles: {control_roles:?}");
     println!("control, exact dual with the start's roles: {control_point:?}");
     let med = |v: &mut Vec<usize>| {
@@ -303,6 +356,8 @@ fn main() {
         v.sort_by(f64::total_cmp);
         v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
     };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    println!("hot means: RS {:.2} us, H {:.2} us", mean(&t_rs), mean(&t_h));
     let (h50, h999) = (q(&mut t_h, 0.5), q(&mut t_h, 0.999));
     let r50 = q(&mut t_rs, 0.5);
     println!(

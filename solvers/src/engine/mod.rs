@@ -662,6 +662,9 @@ impl Workspace {
                     sigma: a.sigma,
                     forces: &a.forces,
                 }),
+            // The basis' roles as they are: role changes inside the polish (an active-set update)
+            // did not pay here (results/2026-12-17-tail).
+            revisions: 0,
             ..newton::Stop::certifying(settings.tolerance, self.lower, 0.5 * ANSWER_RESIDUAL)
         };
         let p = newton::polish(

@@ -59,7 +59,7 @@ const CANCELLED: f64 = 0.1;
 const HALVINGS: i32 = 3;
 
 /// Longest Newton step, relative to `|u|` (longer ones are cut to it).
-const TRUST: f64 = 0.5;
+const TRUST: f64 = 1.0;
 
 /// Role changes [`Stop::certifying`] allows a polish ([`Stop::revisions`]).
 pub const REVISIONS: usize = 3;
@@ -474,6 +474,9 @@ pub fn polish<O: SupportOracle + ?Sized>(
                     // problem: it is cut to half of `|u|` (a trust region) and judged by the
                     // certificate like any other.
                     let (ud, uu) = (du.norm(), u.norm());
+                    if ud > uu && stop.revisions == 0 {
+                        break Ended::StepTooLong;
+                    }
                     if ud > TRUST * uu {
                         let t = TRUST * uu / ud;
                         du *= t;

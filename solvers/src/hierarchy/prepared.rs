@@ -253,6 +253,31 @@ struct Refinement {
     newton: newton::Workspace,
     roles: Vec<ContactRole>,
     carried: Vec<f64>,
+    /// Newton steps and role changes ([`newton::Stop::revisions`]) of a Newton-first start
+    /// ([`first_newton_budget`]).
+    first_steps: usize,
+    first_revisions: usize,
+}
+
+/// Role changes a Newton-first start of a sum magnitude may make inside the polish, and its
+/// Newton steps (docs/method.md §7.6, results/2026-12-17-tail).
+pub const SUM_FIRST_REVISIONS: usize = newton::REVISIONS;
+/// See [`SUM_FIRST_REVISIONS`].
+pub const SUM_FIRST_STEPS: usize = 12;
+
+/// The Newton steps and role changes of a Newton-first start for `magnitude`, with `steps` the
+/// engine's polish limit: measured on the benchmark's draw (results/2026-12-17-tail, 4 contacts,
+/// 1e-6, hot): for the sum magnitudes, role changes and 12 steps raise the starts that succeed
+/// from 91% to 96% and cut the p99.9 of the iterations from 36 to 30 and of the time by 14%,
+/// the mean 3% (Newton from the facet); for the max magnitudes (Newton from the dual model) they
+/// raise the successes from 81% to 84–86% but cost more in the starts that still fail than they
+/// save (mean +5%, p99.9 +20%), so those keep the engine's steps and no role changes.
+pub fn first_newton_budget(magnitude: Magnitude, steps: usize) -> (usize, usize) {
+    if magnitude.is_sum() {
+        (SUM_FIRST_STEPS.max(steps), SUM_FIRST_REVISIONS)
+    } else {
+        (steps, 0)
+    }
 }
 
 impl Refinement {
@@ -303,6 +328,7 @@ impl Refinement {
         let tolerance = self.settings.tolerance;
         let stop = newton::Stop {
             axes,
+            revisions: self.first_revisions,
             ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
         };
         let p = newton::polish(
@@ -311,7 +337,7 @@ impl Refinement {
             start,
             &self.roles,
             sigma,
-            self.settings.newton_steps,
+            self.first_steps,
             &stop,
             &mut self.newton,
         )
@@ -414,6 +440,8 @@ impl HierarchyPrepared {
             settings.tolerance,
             settings.newton_below,
         );
+        let (first_steps, first_revisions) =
+            first_newton_budget(hierarchy.wrench_set().magnitude(), refine.newton_steps);
         Ok(HierarchyPrepared {
             workspace: QueryWorkspace::new(m),
             refinement: Refinement {
@@ -426,6 +454,8 @@ impl HierarchyPrepared {
                 newton: newton::Workspace::new(m),
                 roles: vec![ContactRole::Idle; m],
                 carried: vec![0.0; m],
+                first_steps,
+                first_revisions,
             },
             hierarchy,
             settings,
@@ -759,5 +789,104 @@ impl<V: Observer + ?Sized> Observer for Restored<'_, V> {
             lower_bound: self.normalized.restore_value(p.lower_bound),
             upper_bound: p.upper_bound.map(|x| self.normalized.restore_value(x)),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::random::{GraspSampler, wrench_directions};
+    use crate::{Socp, SocpSettings, verify};
+
+    /// The Newton-first starts of a sum magnitude that fail without role changes (the polish
+    /// given the facet's roles as they are, main's budget) and succeed with them: found on random
+    /// grasps, and every one answered by the prepared hierarchy (which takes the role changes)
+    /// with a certified answer whose bounds contain the SOCP's σ* at 1e-10, within the tolerance,
+    /// its forces passing `verify` with σ recomputed.
+    #[test]
+    fn role_changes_rescue_failing_starts_with_certified_answers() {
+        let tolerance = 1e-6;
+        let settings = HierarchySettings {
+            tolerance,
+            ..Default::default()
+        };
+        let magnitude = Magnitude::NormalSum;
+        let (steps, revisions) =
+            first_newton_budget(magnitude, EngineSettings::default().newton_steps);
+        assert!(revisions > 0);
+        let mut rescued = 0;
+        for (g, sampled) in GraspSampler::default()
+            .sample_many(5, 6)
+            .unwrap()
+            .into_iter()
+            .enumerate()
+        {
+            let grasp = sampled.grasp;
+            let h = Arc::new(build(&grasp, magnitude, &settings).unwrap());
+            let set = h.wrench_set();
+            let m = set.contact_count();
+            let mut prepared = HierarchyPrepared::new(h.clone(), settings).unwrap();
+            let mut reference = Socp::new(SocpSettings::reference())
+                .prepare(&grasp, magnitude)
+                .unwrap();
+            let (mut qws, mut nws) = (QueryWorkspace::new(m), newton::Workspace::new(m));
+            let (mut roles, mut carried) = (vec![ContactRole::Idle; m], vec![0.0; m]);
+            let mut rng = ChaCha8Rng::seed_from_u64(17 + g as u64);
+            for w in wrench_directions(&grasp, 150, &mut rng) {
+                // The refinement's start from the facet, as `answer_normalized` makes it (the
+                // normalization by a power of two changes no role and no step's direction).
+                let d = set.scale_wrench(&w);
+                let d6: [f64; 6] = d.into();
+                let Some(loc) = h.locate(&d6, settings.locator, None) else {
+                    continue;
+                };
+                let Some(cert) = h.certify(&d6, &loc, &mut qws) else {
+                    continue;
+                };
+                if cert.gap <= tolerance {
+                    continue;
+                }
+                for (x, (c, f)) in carried.iter_mut().zip(set.contacts().iter().zip(&qws.forces)) {
+                    *x = c.magnitude(f, true);
+                }
+                ContactRole::guess(magnitude, &carried, cert.upper, cert.gap, &mut roles);
+                let u0 = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
+                let certified = |p: Option<newton::Polished>| {
+                    p.and_then(|p| p.sigma.filter(|&s| s <= p.lower.max(cert.lower) * (1.0 + tolerance)))
+                        .is_some()
+                };
+                let polish = |revisions, steps, nws: &mut newton::Workspace| {
+                    let stop = newton::Stop {
+                        axes: h.axis_forces(),
+                        revisions,
+                        ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
+                    };
+                    newton::polish(set, &d, &u0, &roles, cert.upper, steps, &stop, nws)
+                };
+                let before = certified(polish(0, EngineSettings::default().newton_steps, &mut nws));
+                let after = certified(polish(revisions, steps, &mut nws));
+                if before || !after {
+                    continue;
+                }
+                rescued += 1;
+                let what = format!("grasp {g} {:?}", w.as_slice());
+                let star = reference.solve(&w).unwrap().sigma.unwrap();
+                let newton_before = prepared.counters().newton;
+                let a = prepared.solve(&w).unwrap();
+                assert_eq!(prepared.counters().newton, newton_before + 1, "{what}");
+                assert!(a.status.is_solved(), "{what}: {}", a.status);
+                let v = verify(set, &w, &a.contacts);
+                assert!(v.passes(1e-9), "{what}: {v:?}");
+                let (lo, up) = (a.lower_bound.unwrap(), a.upper_bound.unwrap());
+                assert!(lo <= star * (1.0 + 1e-8), "{what}: lower {lo} > σ* {star}");
+                assert!(up >= star * (1.0 - 1e-8), "{what}: upper {up} < σ* {star}");
+                assert!(a.relative_gap().unwrap() <= tolerance, "{what}");
+                assert!((v.sigma - a.sigma.unwrap()).abs() <= 1e-9 * up, "{what}");
+            }
+        }
+        assert!(rescued >= 5, "only {rescued} starts rescued by role changes");
     }
 }
