@@ -21,8 +21,8 @@ use grasp_solvers::hierarchy::{
 };
 use grasp_solvers::random::{GraspSampler, wrench_directions};
 use grasp_solvers::{
-    ForceDistributor, HierarchyPrepared, Magnitude, RayShooting, RayShootingSettings, verify, PreparedGrasp, Solution, Status, SupportOracle, Wrench,
-    WrenchSet,
+    ForceDistributor, HierarchyPrepared, Magnitude, PreparedGrasp, RayShooting,
+    RayShootingSettings, Solution, Status, SupportOracle, Wrench, WrenchSet, verify,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -236,7 +236,12 @@ fn main() {
                 } else {
                     "no kink within 1e-1".to_string()
                 };
-                *kinks.entry(format!("{} {key}", if name == "ok" { "ok" } else { "failed" })).or_default() += 1;
+                *kinks
+                    .entry(format!(
+                        "{} {key}",
+                        if name == "ok" { "ok" } else { "failed" }
+                    ))
+                    .or_default() += 1;
                 worst.push((out.iterations, nearest));
             }
             if name == "ok" {
@@ -277,9 +282,17 @@ fn main() {
                     ..Default::default()
                 };
                 let t = Instant::now();
-                let c = engine::shoot(set, &d, Start::Cold, &cold, &mut ews, &mut ()).expect("cold");
+                let c =
+                    engine::shoot(set, &d, Start::Cold, &cold, &mut ews, &mut ()).expect("cold");
                 let t_cold = t.elapsed().as_secs_f64() * 1e6;
-                fallback.push((r.iterations, r.polished, c.iterations, c.polished, t_facet, t_cold));
+                fallback.push((
+                    r.iterations,
+                    r.polished,
+                    c.iterations,
+                    c.polished,
+                    t_facet,
+                    t_cold,
+                ));
             }
             // The exact answer and its roles.
             engine::shoot(set, &d, Start::Cold, &exact_settings, &mut ews, &mut ()).expect("exact");
@@ -325,7 +338,9 @@ fn main() {
         }
         last_counters = *hp.counters();
     }
-    println!("{magnitude} tol {tolerance:e} path {path}: {refined} refined, {from_model} from the model");
+    println!(
+        "{magnitude} tol {tolerance:e} path {path}: {refined} refined, {from_model} from the model"
+    );
     println!("outcome of the start, {steps_limit} steps and no role changes (main): {outcome:?}");
     println!(
         "outcome of the start, {branch_steps} steps and {branch_revisions} role changes (this branch): {outcome_branch:?}"
@@ -335,7 +350,11 @@ fn main() {
     worst.sort_by(|a, b| b.0.cmp(&a.0));
     println!(
         "the 30 most iterations and the nearest kink there: {:?}",
-        worst.iter().take(30).map(|(i, k)| format!("{i}@{k:.0e}")).collect::<Vec<_>>()
+        worst
+            .iter()
+            .take(30)
+            .map(|(i, k)| format!("{i}@{k:.0e}"))
+            .collect::<Vec<_>>()
     );
     println!("control, same point with the exact roles: {control_roles:?}");
     println!("control, exact dual with the start's roles: {control_point:?}");
@@ -357,7 +376,11 @@ fn main() {
         v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
     };
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    println!("hot means: RS {:.2} us, H {:.2} us", mean(&t_rs), mean(&t_h));
+    println!(
+        "hot means: RS {:.2} us, H {:.2} us",
+        mean(&t_rs),
+        mean(&t_h)
+    );
     let (h50, h999) = (q(&mut t_h, 0.5), q(&mut t_h, 0.999));
     let r50 = q(&mut t_rs, 0.5);
     println!(

@@ -35,6 +35,15 @@
 //! system, a negative or too large multiplier) the polish gives up and the caller carries on by
 //! other means: it is an accelerator, never the only path to an answer. Iteration counts with and
 //! without it are in `results/2026-12-13-baselines/out/iterations.txt`.
+//!
+//! A caller may let the polish change the roles it was given ([`Stop::revisions`], an active-set
+//! update, docs/method.md §6.4): when a nearly converged iterate has a multiplier that is no force
+//! (negative: the contact idles; a partial one above σ: it is at the maximum), or when no step can
+//! be taken or none improves the certificate (then also an idle contact whose support value says
+//! it carries force joins, and for a max magnitude the full contact nearest its boundary moves
+//! below the maximum), and steps longer than `‖u‖` are cut to it instead of ending the polish.
+//! The hierarchy's Newton-first starts of the sum magnitudes use it; the engine's polish does not
+//! (measured in `results/2026-12-17-tail`). [`Polished::ended`] says why a polish ended.
 
 use nalgebra::Vector6;
 
@@ -370,7 +379,14 @@ pub fn polish<O: SupportOracle + ?Sized>(
                 // here on (an idle contact needs no smoothness).
                 revisions += 1;
                 let k = ws.group[i];
-                remove_group(k, usize::MAX, &mut ws.group, &mut mu, &mut target, &mut groups);
+                remove_group(
+                    k,
+                    usize::MAX,
+                    &mut ws.group,
+                    &mut mu,
+                    &mut target,
+                    &mut groups,
+                );
                 accepted = None;
                 halvings = 0;
                 pending = None;

@@ -42,8 +42,8 @@ use serde::{Deserialize, Serialize};
 pub use build::{build, build_observed};
 pub use dual_model::DualModel;
 pub use prepared::{
-    HierarchyMethod, HierarchyPrepared, QueryCounters, Refine, SUM_FIRST_REVISIONS, SUM_FIRST_STEPS,
-    first_newton_budget, solve_batch,
+    HierarchyMethod, HierarchyPrepared, QueryCounters, Refine, SUM_FIRST_REVISIONS,
+    SUM_FIRST_STEPS, first_newton_budget, solve_batch,
 };
 pub use query::{Certified, Location, QueryWorkspace};
 pub use store::{BuiltFor, HierarchyInfo, Mismatch, StoreError};

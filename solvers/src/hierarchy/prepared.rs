@@ -849,14 +849,20 @@ mod tests {
                 if cert.gap <= tolerance {
                     continue;
                 }
-                for (x, (c, f)) in carried.iter_mut().zip(set.contacts().iter().zip(&qws.forces)) {
+                for (x, (c, f)) in carried
+                    .iter_mut()
+                    .zip(set.contacts().iter().zip(&qws.forces))
+                {
                     *x = c.magnitude(f, true);
                 }
                 ContactRole::guess(magnitude, &carried, cert.upper, cert.gap, &mut roles);
                 let u0 = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
                 let certified = |p: Option<newton::Polished>| {
-                    p.and_then(|p| p.sigma.filter(|&s| s <= p.lower.max(cert.lower) * (1.0 + tolerance)))
-                        .is_some()
+                    p.and_then(|p| {
+                        p.sigma
+                            .filter(|&s| s <= p.lower.max(cert.lower) * (1.0 + tolerance))
+                    })
+                    .is_some()
                 };
                 let polish = |revisions, steps, nws: &mut newton::Workspace| {
                     let stop = newton::Stop {
@@ -887,6 +893,9 @@ mod tests {
                 assert!((v.sigma - a.sigma.unwrap()).abs() <= 1e-9 * up, "{what}");
             }
         }
-        assert!(rescued >= 5, "only {rescued} starts rescued by role changes");
+        assert!(
+            rescued >= 5,
+            "only {rescued} starts rescued by role changes"
+        );
     }
 }
