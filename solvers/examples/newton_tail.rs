@@ -347,7 +347,7 @@ fn main() {
     );
     println!("failing starts, roles start->exact per contact: {mismatch:?}");
     println!("nearest kink of an active contact at the exact optimum (exact roles): {kinks:?}");
-    worst.sort_by(|a, b| b.0.cmp(&a.0));
+    worst.sort_by_key(|b| std::cmp::Reverse(b.0));
     println!(
         "the 30 most iterations and the nearest kink there: {:?}",
         worst

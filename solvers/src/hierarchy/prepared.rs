@@ -267,11 +267,12 @@ pub const SUM_FIRST_STEPS: usize = 12;
 
 /// The Newton steps and role changes of a Newton-first start for `magnitude`, with `steps` the
 /// engine's polish limit: measured on the benchmark's draw (results/2026-12-17-tail, 4 contacts,
-/// 1e-6, hot): for the sum magnitudes, role changes and 12 steps raise the starts that succeed
-/// from 91% to 96% and cut the p99.9 of the iterations from 36 to 30 and of the time by 14%,
-/// the mean 3% (Newton from the facet); for the max magnitudes (Newton from the dual model) they
-/// raise the successes from 81% to 84–86% but cost more in the starts that still fail than they
-/// save (mean +5%, p99.9 +20%), so those keep the engine's steps and no role changes.
+/// 1e-6): for the sum magnitudes (Newton from the facet), role changes and 12 steps raise the
+/// starts that succeed from 91% to 96% and cut the p99.9 of the iterations from 40 to 30 (in
+/// `graspbench bench`) and of the in-process hot time by about 14%, the medians level; for the
+/// max magnitudes (Newton from the dual model) they raised the successes from 72% to 80–86% in
+/// exploratory runs, but the starts that still fail then cost more than the rescued ones save
+/// (hot mean +5%, p99.9 +20%), so those keep the engine's steps and no role changes.
 pub fn first_newton_budget(magnitude: Magnitude, steps: usize) -> (usize, usize) {
     if magnitude.is_sum() {
         (SUM_FIRST_STEPS.max(steps), SUM_FIRST_REVISIONS)
