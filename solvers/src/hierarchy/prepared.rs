@@ -228,6 +228,16 @@ pub struct QueryCounters {
     pub engine: usize,
 }
 
+/// What a failed Newton-first refinement leaves: its steps, and its best certified dual point
+/// (`h_W = 1`) with that certificate's lower bound `uᵀd`, the engine's first lower bound and
+/// smoothing centre when it beats the facet's.
+#[derive(Debug, Clone, Copy)]
+struct Failed {
+    steps: usize,
+    dual: Wrench,
+    lower: f64,
+}
+
 /// Scratch of the refinement, sized for one grasp.
 struct Refinement {
     settings: EngineSettings,
@@ -243,6 +253,32 @@ struct Refinement {
     newton: newton::Workspace,
     roles: Vec<ContactRole>,
     carried: Vec<f64>,
+    /// Newton steps and role changes ([`newton::Stop::revisions`]) of a Newton-first start
+    /// ([`first_newton_budget`]).
+    first_steps: usize,
+    first_revisions: usize,
+}
+
+/// Role changes a Newton-first start of a sum magnitude may make inside the polish, and its
+/// Newton steps (docs/method.md §7.6, results/2026-12-17-tail).
+pub const SUM_FIRST_REVISIONS: usize = newton::REVISIONS;
+/// See [`SUM_FIRST_REVISIONS`].
+pub const SUM_FIRST_STEPS: usize = 12;
+
+/// The Newton steps and role changes of a Newton-first start for `magnitude`, with `steps` the
+/// engine's polish limit: measured on the benchmark's draw (results/2026-12-17-tail, 4 contacts,
+/// 1e-6): for the sum magnitudes (Newton from the facet), role changes and 12 steps raise the
+/// starts that succeed from 91% to 96% and cut the p99.9 of the iterations from 40 to 30 (in
+/// `graspbench bench`) and of the in-process hot time by about 14%, the medians level; for the
+/// max magnitudes (Newton from the dual model) they raised the successes from 72% to 80–86% in
+/// exploratory runs, but the starts that still fail then cost more than the rescued ones save
+/// (hot mean +5%, p99.9 +20%), so those keep the engine's steps and no role changes.
+pub fn first_newton_budget(magnitude: Magnitude, steps: usize) -> (usize, usize) {
+    if magnitude.is_sum() {
+        (SUM_FIRST_STEPS.max(steps), SUM_FIRST_REVISIONS)
+    } else {
+        (steps, 0)
+    }
 }
 
 impl Refinement {
@@ -283,11 +319,17 @@ impl Refinement {
         sigma: f64,
         cert: &Certified,
         axes: Option<newton::AxisForces<'_>>,
-    ) -> Result<(f64, f64, usize), usize> {
-        let set = oracle.as_wrench_set().ok_or(0usize)?;
+    ) -> Result<(f64, f64, usize), Failed> {
+        let nothing = Failed {
+            steps: 0,
+            dual: *start,
+            lower: 0.0,
+        };
+        let set = oracle.as_wrench_set().ok_or(nothing)?;
         let tolerance = self.settings.tolerance;
         let stop = newton::Stop {
             axes,
+            revisions: self.first_revisions,
             ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
         };
         let p = newton::polish(
@@ -296,21 +338,26 @@ impl Refinement {
             start,
             &self.roles,
             sigma,
-            self.settings.newton_steps,
+            self.first_steps,
             &stop,
             &mut self.newton,
         )
-        .ok_or(0usize)?;
+        .ok_or(nothing)?;
         let lower = p.lower.max(cert.lower);
+        let failed = Failed {
+            steps: p.steps,
+            dual: p.dual,
+            lower: p.lower,
+        };
         let sigma = p
             .sigma
             .filter(|&s| s <= lower * (1.0 + tolerance))
-            .ok_or(p.steps)?;
+            .ok_or(failed)?;
         let check = verify_scaled(set, d, self.newton.forces());
         if check.residual <= ANSWER_RESIDUAL && check.cone_violation <= ANSWER_CONE {
             Ok((sigma, lower, p.steps))
         } else {
-            Err(p.steps)
+            Err(failed)
         }
     }
 
@@ -394,6 +441,8 @@ impl HierarchyPrepared {
             settings.tolerance,
             settings.newton_below,
         );
+        let (first_steps, first_revisions) =
+            first_newton_budget(hierarchy.wrench_set().magnitude(), refine.newton_steps);
         Ok(HierarchyPrepared {
             workspace: QueryWorkspace::new(m),
             refinement: Refinement {
@@ -406,6 +455,8 @@ impl HierarchyPrepared {
                 newton: newton::Workspace::new(m),
                 roles: vec![ContactRole::Idle; m],
                 carried: vec![0.0; m],
+                first_steps,
+                first_revisions,
             },
             hierarchy,
             settings,
@@ -620,6 +671,9 @@ impl HierarchyPrepared {
         let r = &mut self.refinement;
         let dual = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
         let mut attempt_steps = 0;
+        // The engine's first lower bound and smoothing centre: the facet's certificate, or a
+        // failed Newton start's best certificate when that is better.
+        let (mut dual, mut lower) = (dual, cert.lower);
         // Newton first (docs/method.md §7.6): from the dual model's start for the located leaf
         // when asked and it has one, else from the facet; the engine if it fails.
         // (`path` is never `Auto`: `Refine::choose` resolved it when the grasp was prepared.)
@@ -664,16 +718,18 @@ impl HierarchyPrepared {
                     out.set_time(start_time.elapsed());
                     return Ok(());
                 }
-                Err(steps) => {
-                    attempt_steps = steps;
+                Err(failed) => {
+                    attempt_steps = failed.steps;
                     self.counters.newton_failed += 1;
+                    if failed.lower > lower {
+                        (dual, lower) = (failed.dual, failed.lower);
+                    }
                 }
             }
         }
         // Refine: the engine from the located facet, its basis and stored inverse, with the
         // facet's certificate as the first lower bound (docs/method.md §7.6).
         h.leaf_factored(loc.leaf, &mut r.cols, &mut r.column_forces, &mut r.inverse);
-        let lower = cert.lower;
         let calls = out.oracle_calls;
         let report = engine::shoot(
             set,
@@ -734,5 +790,113 @@ impl<V: Observer + ?Sized> Observer for Restored<'_, V> {
             lower_bound: self.normalized.restore_value(p.lower_bound),
             upper_bound: p.upper_bound.map(|x| self.normalized.restore_value(x)),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::random::{GraspSampler, wrench_directions};
+    use crate::{Socp, SocpSettings, verify};
+
+    /// The Newton-first starts of a sum magnitude that fail without role changes (the polish
+    /// given the facet's roles as they are, main's budget) and succeed with them: found on random
+    /// grasps, and every one answered by the prepared hierarchy (which takes the role changes)
+    /// with a certified answer whose bounds contain the SOCP's σ* at 1e-10, within the tolerance,
+    /// its forces passing `verify` with σ recomputed.
+    #[test]
+    fn role_changes_rescue_failing_starts_with_certified_answers() {
+        let tolerance = 1e-6;
+        let settings = HierarchySettings {
+            tolerance,
+            ..Default::default()
+        };
+        let magnitude = Magnitude::NormalSum;
+        let (steps, revisions) =
+            first_newton_budget(magnitude, EngineSettings::default().newton_steps);
+        assert!(revisions > 0);
+        let mut rescued = 0;
+        for (g, sampled) in GraspSampler::default()
+            .sample_many(5, 6)
+            .unwrap()
+            .into_iter()
+            .enumerate()
+        {
+            let grasp = sampled.grasp;
+            let h = Arc::new(build(&grasp, magnitude, &settings).unwrap());
+            let set = h.wrench_set();
+            let m = set.contact_count();
+            let mut prepared = HierarchyPrepared::new(h.clone(), settings).unwrap();
+            let mut reference = Socp::new(SocpSettings::reference())
+                .prepare(&grasp, magnitude)
+                .unwrap();
+            let (mut qws, mut nws) = (QueryWorkspace::new(m), newton::Workspace::new(m));
+            let (mut roles, mut carried) = (vec![ContactRole::Idle; m], vec![0.0; m]);
+            let mut rng = ChaCha8Rng::seed_from_u64(17 + g as u64);
+            for w in wrench_directions(&grasp, 150, &mut rng) {
+                // The refinement's start from the facet, as `answer_normalized` makes it (the
+                // normalization by a power of two changes no role and no step's direction).
+                let d = set.scale_wrench(&w);
+                let d6: [f64; 6] = d.into();
+                let Some(loc) = h.locate(&d6, settings.locator, None) else {
+                    continue;
+                };
+                let Some(cert) = h.certify(&d6, &loc, &mut qws) else {
+                    continue;
+                };
+                if cert.gap <= tolerance {
+                    continue;
+                }
+                for (x, (c, f)) in carried
+                    .iter_mut()
+                    .zip(set.contacts().iter().zip(&qws.forces))
+                {
+                    *x = c.magnitude(f, true);
+                }
+                ContactRole::guess(magnitude, &carried, cert.upper, cert.gap, &mut roles);
+                let u0 = Wrench::from(h.leaf_normals[loc.leaf as usize]) / cert.support;
+                let certified = |p: Option<newton::Polished>| {
+                    p.and_then(|p| {
+                        p.sigma
+                            .filter(|&s| s <= p.lower.max(cert.lower) * (1.0 + tolerance))
+                    })
+                    .is_some()
+                };
+                let polish = |revisions, steps, nws: &mut newton::Workspace| {
+                    let stop = newton::Stop {
+                        axes: h.axis_forces(),
+                        revisions,
+                        ..newton::Stop::certifying(tolerance, cert.lower, 0.5 * ANSWER_RESIDUAL)
+                    };
+                    newton::polish(set, &d, &u0, &roles, cert.upper, steps, &stop, nws)
+                };
+                let before = certified(polish(0, EngineSettings::default().newton_steps, &mut nws));
+                let after = certified(polish(revisions, steps, &mut nws));
+                if before || !after {
+                    continue;
+                }
+                rescued += 1;
+                let what = format!("grasp {g} {:?}", w.as_slice());
+                let star = reference.solve(&w).unwrap().sigma.unwrap();
+                let newton_before = prepared.counters().newton;
+                let a = prepared.solve(&w).unwrap();
+                assert_eq!(prepared.counters().newton, newton_before + 1, "{what}");
+                assert!(a.status.is_solved(), "{what}: {}", a.status);
+                let v = verify(set, &w, &a.contacts);
+                assert!(v.passes(1e-9), "{what}: {v:?}");
+                let (lo, up) = (a.lower_bound.unwrap(), a.upper_bound.unwrap());
+                assert!(lo <= star * (1.0 + 1e-8), "{what}: lower {lo} > σ* {star}");
+                assert!(up >= star * (1.0 - 1e-8), "{what}: upper {up} < σ* {star}");
+                assert!(a.relative_gap().unwrap() <= tolerance, "{what}");
+                assert!((v.sigma - a.sigma.unwrap()).abs() <= 1e-9 * up, "{what}");
+            }
+        }
+        assert!(
+            rescued >= 5,
+            "only {rescued} starts rescued by role changes"
+        );
     }
 }
