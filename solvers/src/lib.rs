@@ -60,6 +60,7 @@ pub mod lp;
 pub mod model;
 pub mod normalize;
 pub mod oracle;
+mod pages;
 pub mod polytope;
 pub mod random;
 pub mod ray_shooting;

@@ -43,6 +43,7 @@ use crate::engine::newton::{self, ContactRole};
 use crate::engine::{self, EngineSettings, Start, Termination, Workspace};
 use crate::model::Wrench;
 use crate::oracle::{SupportOracle, WrenchSet};
+use crate::pages::PagedVec;
 
 use super::{Hierarchy, Shape};
 
@@ -60,11 +61,11 @@ pub struct DualModel {
     /// Multiplier slots per leaf (`min(m, 6)`).
     slots: usize,
     /// `f32`s per leaf: `u*` (6), `K` (6 × 6, vertex-major), `μ*` (`slots`), `M v_j` (6 ×
-    /// `slots`, vertex-major).
+    /// `slots`, vertex-major). On huge pages when large ([`crate::pages`]).
     stride: usize,
-    data: Vec<f32>,
+    data: PagedVec<f32>,
     /// Per leaf and contact, its group ([`IDLE`] when idle; every contact idle: no model).
-    groups: Vec<u8>,
+    groups: PagedVec<u8>,
     /// Leaves with a model.
     modelled: usize,
     /// Time to compute it, ms.
@@ -97,8 +98,8 @@ impl DualModel {
             .into_par_iter()
             .map(|leaf| centre_model(h, leaf))
             .collect();
-        let mut data = vec![0.0f32; leaves * stride];
-        let mut groups = vec![IDLE; leaves * m];
+        let mut data = PagedVec::<f32>::zeroed(leaves * stride);
+        let mut groups = PagedVec::from_fn(leaves * m, |_| IDLE);
         let mut modelled = 0;
         for (leaf, model) in models.iter().enumerate() {
             let Some(model) = model else { continue };
@@ -145,7 +146,7 @@ impl DualModel {
 
     /// Bytes it retains.
     pub fn memory_bytes(&self) -> usize {
-        self.data.capacity() * 4 + self.groups.capacity()
+        self.data.memory_bytes() + self.groups.memory_bytes()
     }
 
     /// Whether `leaf` has a model.

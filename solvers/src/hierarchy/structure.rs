@@ -10,6 +10,7 @@ use crate::engine::newton;
 use crate::hull::{Hull, NONE, dot};
 use crate::model::{ScaledWrench, Wrench};
 use crate::oracle::{SupportOracle, WrenchSet};
+use crate::pages::PagedVec;
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
 
@@ -67,7 +68,7 @@ pub(crate) const SEED_LANES: usize = 8;
 /// Eight seeds' normals in `f32`, component-major (`0[c][l]` is component `c` of lane `l`'s
 /// normal): the seed scan is one vectorized product per block, and its 64 seeds' normals fill 24
 /// consecutive cache lines.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(crate) struct SeedBlock(pub(crate) [[f32; SEED_LANES]; 6]);
 
@@ -75,38 +76,45 @@ pub(crate) struct SeedBlock(pub(crate) [[f32; SEED_LANES]; 6]);
 /// plateau-aware finish and the certificate use the exact normal and inverse of the
 /// [`LeafRecord`]) and its neighbours, in one 64-byte cache line. A climb step reads the six
 /// neighbours' nodes at once: one round of memory latency a step, whatever the layout.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(crate) struct WalkNode {
     pub(crate) normal: [f32; 6],
     pub(crate) neighbours: [u32; 6],
+    /// Zero: the line's rest, explicit so that the node is plain data ([`PagedVec`]).
+    pub(crate) pad: [u32; 4],
 }
 
 /// What the plateau-aware finish and the certificate read of a leaf, in six consecutive cache
 /// lines: the inverse of its vertex matrix (row-major; zero for a cone leaf), its exact normal and
 /// its vertices.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C, align(64))]
 pub(crate) struct LeafRecord {
     pub(crate) inverse: [f64; 36],
     pub(crate) normal: [f64; 6],
     pub(crate) vertices: [u32; 6],
+    /// Zero: the sixth line's rest, explicit so that the record is plain data ([`PagedVec`]).
+    pub(crate) pad: [u32; 6],
 }
 
 /// The prepared hierarchy of one grasp and magnitude: vertices with their forces, every facet
 /// ever created (the DAG the descent walks), and the leaves (the final polytope's facets) with
 /// what the query needs.
+///
+/// The tables a query reads (vertices and forces, the descent's normals, the leaves' normals,
+/// walk nodes and records) are [`PagedVec`]s: on huge pages when large (see [`crate::pages`]).
 #[derive(Debug, Clone)]
 pub struct Hierarchy {
     pub(super) set: WrenchSet,
     pub(super) settings: HierarchySettings,
     /// Vertices (scaled wrenches) and their forces, `m` per vertex.
-    pub(super) points: Vec<[f64; 6]>,
-    pub(super) forces: Vec<[f64; 4]>,
+    pub(super) points: PagedVec<[f64; 6]>,
+    pub(super) forces: PagedVec<[f64; 4]>,
     /// Every facet's normal rounded to `f32` (only the descent reads them, to compare `uᵀd`
     /// among siblings; the plateau-aware finish and the certificate use the leaves' exact normals
     /// and inverses) and the insertion that deleted it.
-    pub(super) facet_normals: Vec<[f32; 6]>,
+    pub(super) facet_normals: PagedVec<[f32; 6]>,
     pub(super) deleted_by: Vec<u32>,
     /// Per insertion, the first facet it created and how many.
     pub(super) children: Vec<(u32, u32)>,
@@ -116,9 +124,9 @@ pub struct Hierarchy {
     pub(super) leaf_of: Vec<u32>,
     /// Leaves: normals (contiguous, for the scans), what the walk reads ([`WalkNode`]), what the
     /// finish and the certificate read ([`LeafRecord`]: `V⁻¹`, normal, vertices), certified gaps.
-    pub(super) leaf_normals: Vec<[f64; 6]>,
-    pub(super) leaf_walk: Vec<WalkNode>,
-    pub(super) leaf_records: Vec<LeafRecord>,
+    pub(super) leaf_normals: PagedVec<[f64; 6]>,
+    pub(super) leaf_walk: PagedVec<WalkNode>,
+    pub(super) leaf_records: PagedVec<LeafRecord>,
     pub(super) leaf_gap: Vec<f64>,
     /// Per leaf: a facet through the origin ([`Shape::Cone`]), whose stored normal is
     /// `CONE_SCALE · a_F/‖a_F‖` and whose inverse is not stored (its vertex matrix is singular).
@@ -239,16 +247,16 @@ impl Hierarchy {
             return Ok(Hierarchy {
                 set,
                 settings,
-                points,
-                forces,
-                facet_normals: Vec::new(),
+                points: PagedVec::default(),
+                forces: PagedVec::default(),
+                facet_normals: PagedVec::default(),
                 deleted_by,
                 children,
                 roots: 0,
                 leaf_of: Vec::new(),
-                leaf_normals: Vec::new(),
-                leaf_walk: Vec::new(),
-                leaf_records: Vec::new(),
+                leaf_normals: PagedVec::default(),
+                leaf_walk: PagedVec::default(),
+                leaf_records: PagedVec::default(),
                 leaf_gap: Vec::new(),
                 leaf_cone: Vec::new(),
                 has_cone: false,
@@ -308,11 +316,10 @@ impl Hierarchy {
             }
             *sigma = sign / points[j][k];
         }
-        let mut leaf_normals = Vec::with_capacity(leaves.len());
-        let mut leaf_records = Vec::with_capacity(leaves.len());
         let mut leaf_gap = Vec::with_capacity(leaves.len());
         let mut leaf_cone = Vec::with_capacity(leaves.len());
-        for (i, leaf) in leaves.iter().enumerate() {
+        // The records are computed straight into their (huge-page) table, in leaf order.
+        let leaf_records = PagedVec::try_from_fn(leaves.len(), |i| {
             let StoredLeaf {
                 facet: id,
                 neighbours,
@@ -320,12 +327,12 @@ impl Hierarchy {
                 normal,
                 gap,
                 cone,
-            } = *leaf;
+            } = leaves[i];
             if neighbours.iter().any(|&n| n as usize >= leaves.len())
                 || vertices.iter().any(|&v| v as usize >= points.len())
                 || normal != facet_normals[id as usize]
             {
-                return bad(format!(
+                return Err(format!(
                     "leaf {i} names neighbours or vertices that do not exist"
                 ));
             }
@@ -337,11 +344,11 @@ impl Hierarchy {
                     || !normal.iter().all(|x| x.is_finite())
                     || dot(&normal, &normal) == 0.0
                 {
-                    return bad(format!("leaf {i} is a cone facet without a direction"));
+                    return Err(format!("leaf {i} is a cone facet without a direction"));
                 }
             } else {
                 let Some(inv) = vertex_inverse(&points, &vertices) else {
-                    return bad(format!("leaf {i} has a singular vertex matrix"));
+                    return Err(format!("leaf {i} has a singular vertex matrix"));
                 };
                 for r in 0..6 {
                     for c in 0..6 {
@@ -349,31 +356,30 @@ impl Hierarchy {
                     }
                 }
             }
-            leaf_normals.push(normal);
-            leaf_records.push(LeafRecord {
+            leaf_gap.push(gap);
+            leaf_cone.push(cone);
+            Ok(LeafRecord {
                 inverse,
                 normal,
                 vertices,
-            });
-            leaf_gap.push(gap);
-            leaf_cone.push(cone);
-        }
-        let leaf_walk = leaves
-            .iter()
-            .zip(&leaf_normals)
-            .map(|(leaf, normal)| WalkNode {
-                normal: normal.map(|x| x as f32),
-                neighbours: leaf.neighbours,
+                pad: [0; 6],
             })
-            .collect();
+        })?;
+        let leaf_normals = PagedVec::from_fn(leaves.len(), |i| leaves[i].normal);
+        let leaf_walk = PagedVec::from_fn(leaves.len(), |i| WalkNode {
+            normal: leaves[i].normal.map(|x| x as f32),
+            neighbours: leaves[i].neighbours,
+            pad: [0; 4],
+        });
         let has_cone = leaf_cone.iter().any(|&c| c);
         // The descent's normals in `f32` (the leaves keep theirs exact in `leaf_normals`).
-        let facet_normals = facet_normals.iter().map(|u| u.map(|x| x as f32)).collect();
+        let facet_normals =
+            PagedVec::from_fn(facet_normals.len(), |i| facet_normals[i].map(|x| x as f32));
         let mut hierarchy = Hierarchy {
             set,
             settings,
-            points,
-            forces,
+            points: PagedVec::from(points),
+            forces: PagedVec::from(forces),
             facet_normals,
             deleted_by,
             children,
@@ -486,15 +492,15 @@ impl Hierarchy {
     /// build, so the build's memory budget does not bound it).
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
-        self.points.capacity() * size_of::<[f64; 6]>()
-            + self.forces.capacity() * size_of::<[f64; 4]>()
-            + self.facet_normals.capacity() * size_of::<[f32; 6]>()
+        self.points.memory_bytes()
+            + self.forces.memory_bytes()
+            + self.facet_normals.memory_bytes()
             + self.deleted_by.capacity() * 4
             + self.children.capacity() * 8
             + self.leaf_of.capacity() * 4
-            + self.leaf_normals.capacity() * size_of::<[f64; 6]>()
-            + self.leaf_walk.capacity() * size_of::<WalkNode>()
-            + self.leaf_records.capacity() * size_of::<LeafRecord>()
+            + self.leaf_normals.memory_bytes()
+            + self.leaf_walk.memory_bytes()
+            + self.leaf_records.memory_bytes()
             + self.leaf_gap.capacity() * 8
             + self.leaf_cone.capacity()
             + self.seeds.capacity() * 4
