@@ -102,8 +102,10 @@ pub(crate) struct LeafRecord {
 /// ever created (the DAG the descent walks), and the leaves (the final polytope's facets) with
 /// what the query needs.
 ///
-/// The tables a query reads (vertices and forces, the descent's normals, the leaves' normals,
-/// walk nodes and records) are [`PagedVec`]s: on huge pages when large (see [`crate::pages`]).
+/// The tables a query reads (vertices and forces, the descent's normals, the walk nodes and the
+/// leaf records) are [`PagedVec`]s: on huge pages when large (see [`crate::pages`]). The leaves'
+/// contiguous normals are not: the scans read them in order, and a query reads one (the same
+/// normal as its record's, whose line it has loaded already).
 #[derive(Debug, Clone)]
 pub struct Hierarchy {
     pub(super) set: WrenchSet,
@@ -124,7 +126,7 @@ pub struct Hierarchy {
     pub(super) leaf_of: Vec<u32>,
     /// Leaves: normals (contiguous, for the scans), what the walk reads ([`WalkNode`]), what the
     /// finish and the certificate read ([`LeafRecord`]: `V⁻¹`, normal, vertices), certified gaps.
-    pub(super) leaf_normals: PagedVec<[f64; 6]>,
+    pub(super) leaf_normals: Vec<[f64; 6]>,
     pub(super) leaf_walk: PagedVec<WalkNode>,
     pub(super) leaf_records: PagedVec<LeafRecord>,
     pub(super) leaf_gap: Vec<f64>,
@@ -254,7 +256,7 @@ impl Hierarchy {
                 children,
                 roots: 0,
                 leaf_of: Vec::new(),
-                leaf_normals: PagedVec::default(),
+                leaf_normals: Vec::new(),
                 leaf_walk: PagedVec::default(),
                 leaf_records: PagedVec::default(),
                 leaf_gap: Vec::new(),
@@ -365,7 +367,7 @@ impl Hierarchy {
                 pad: [0; 6],
             })
         })?;
-        let leaf_normals = PagedVec::from_fn(leaves.len(), |i| leaves[i].normal);
+        let leaf_normals = leaves.iter().map(|leaf| leaf.normal).collect();
         let leaf_walk = PagedVec::from_fn(leaves.len(), |i| WalkNode {
             normal: leaves[i].normal.map(|x| x as f32),
             neighbours: leaves[i].neighbours,
@@ -498,7 +500,7 @@ impl Hierarchy {
             + self.deleted_by.capacity() * 4
             + self.children.capacity() * 8
             + self.leaf_of.capacity() * 4
-            + self.leaf_normals.memory_bytes()
+            + self.leaf_normals.capacity() * size_of::<[f64; 6]>()
             + self.leaf_walk.memory_bytes()
             + self.leaf_records.memory_bytes()
             + self.leaf_gap.capacity() * 8
