@@ -5,7 +5,7 @@
 # BEFORE_* are built at main 20c5843 (the branch's base), e.g.
 #   mkdir /tmp/before && git archive 20c5843 | tar -x -C /tmp/before
 #   cp solvers/examples/huge_pages.rs /tmp/before/solvers/examples/
-#   (cd /tmp/before && cargo build --release -p grasp-workbench --example huge_pages)
+#   (cd /tmp/before && cargo build --release -p grasp-workbench && cargo build --release -p grasp-solvers --example huge_pages)
 # (copy both binaries elsewhere before building this commit if they share a target dir).
 # Per round, per magnitude (normal-sum, normal-max) and tolerance (1e-2, 1e-6), alternating:
 #   before  — the judged command (interleaved calls, socp in the list: cold caches), main;
@@ -26,7 +26,9 @@ ROUNDS=${3:-2}
 provenance "$OUT/machine.txt" "before: 20c5843 ($BEFORE, $BEFORE_EX)" \
   "thp: $(cat /sys/kernel/mm/transparent_hugepage/enabled)" \
   "thp defrag: $(cat /sys/kernel/mm/transparent_hugepage/defrag)"
-cargo build --release -p grasp-workbench -p grasp-solvers --example huge_pages
+# Two builds: `--example` with `-p grasp-workbench` would build only the example.
+cargo build --release -p grasp-workbench
+cargo build --release -p grasp-solvers --example huge_pages
 GB=target/release/graspbench
 EX=target/release/examples/huge_pages
 COMMON=(bench --contacts 4 --grasps 20 --wrenches 100 --format json --solvers socp,ray-shooting,hierarchy)
