@@ -10,7 +10,7 @@ use crate::engine::newton;
 use crate::hull::{Hull, NONE, dot};
 use crate::model::{ScaledWrench, Wrench};
 use crate::oracle::{SupportOracle, WrenchSet};
-use crate::pages::{Group, PagedVec};
+use crate::pages::PagedVec;
 use crate::sampling::unit_wrench;
 use crate::solution::SolverError;
 
@@ -320,16 +320,8 @@ impl Hierarchy {
         }
         let mut leaf_gap = Vec::with_capacity(leaves.len());
         let mut leaf_cone = Vec::with_capacity(leaves.len());
-        // The query's large tables in one group, sharing their huge pages (`crate::pages`): the
-        // leaf records (computed straight into it, in leaf order), the walk nodes and the
-        // descent's `f32` normals (the leaves keep theirs exact in `leaf_normals`).
-        let n = leaves.len();
-        let mut tables = Group::new(&[
-            n * size_of::<LeafRecord>(),
-            n * size_of::<WalkNode>(),
-            facet_normals.len() * size_of::<[f32; 6]>(),
-        ]);
-        let mut leaf_record = |i: usize| -> Result<LeafRecord, String> {
+        // The records are computed straight into their (huge-page) table, in leaf order.
+        let leaf_records = PagedVec::try_from_fn(leaves.len(), |i| {
             let StoredLeaf {
                 facet: id,
                 neighbours,
@@ -374,40 +366,30 @@ impl Hierarchy {
                 vertices,
                 pad: [0; 6],
             })
-        };
-        for (i, record) in tables.table_mut::<LeafRecord>(0).iter_mut().enumerate() {
-            *record = leaf_record(i)?;
-        }
-        for (node, leaf) in tables.table_mut::<WalkNode>(1).iter_mut().zip(&leaves) {
-            *node = WalkNode {
-                normal: leaf.normal.map(|x| x as f32),
-                neighbours: leaf.neighbours,
-                pad: [0; 4],
-            };
-        }
-        for (low, u) in tables
-            .table_mut::<[f32; 6]>(2)
-            .iter_mut()
-            .zip(&facet_normals)
-        {
-            *low = u.map(|x| x as f32);
-        }
-        let tables = tables.finish();
+        })?;
         let leaf_normals = leaves.iter().map(|leaf| leaf.normal).collect();
+        let leaf_walk = PagedVec::from_fn(leaves.len(), |i| WalkNode {
+            normal: leaves[i].normal.map(|x| x as f32),
+            neighbours: leaves[i].neighbours,
+            pad: [0; 4],
+        });
         let has_cone = leaf_cone.iter().any(|&c| c);
+        // The descent's normals in `f32` (the leaves keep theirs exact in `leaf_normals`).
+        let facet_normals =
+            PagedVec::from_fn(facet_normals.len(), |i| facet_normals[i].map(|x| x as f32));
         let mut hierarchy = Hierarchy {
             set,
             settings,
             points: PagedVec::from(points),
             forces: PagedVec::from(forces),
-            facet_normals: tables.table(2),
+            facet_normals,
             deleted_by,
             children,
             roots,
             leaf_of,
             leaf_normals,
-            leaf_walk: tables.table(1),
-            leaf_records: tables.table(0),
+            leaf_walk,
+            leaf_records,
             leaf_gap,
             leaf_cone,
             has_cone,
