@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The hierarchy's query tables on transparent huge pages (solvers/src/pages.rs), from the
 # repository root:
-#   results/2026-12-17-pages/run.sh BEFORE_GRASPBENCH BEFORE_HUGE_PAGES [ROUNDS]
+#   results/2026-12-17-pages/run.sh BEFORE_GRASPBENCH BEFORE_HUGE_PAGES [ROUNDS [FIRST]]
+# (rounds FIRST..ROUNDS, FIRST defaulting to 1: more rounds can be added to out/ later)
 # BEFORE_* are built at main 20c5843 (the branch's base), e.g.
 #   mkdir /tmp/before && git archive 20c5843 | tar -x -C /tmp/before
 #   cp solvers/examples/huge_pages.rs /tmp/before/solvers/examples/
@@ -23,7 +24,8 @@ mkdir -p "$OUT"
 BEFORE=${1:?a graspbench built at 20c5843}
 BEFORE_EX=${2:?the huge_pages example built at 20c5843}
 ROUNDS=${3:-2}
-provenance "$OUT/machine.txt" "before: 20c5843 ($BEFORE, $BEFORE_EX)" \
+FIRST=${4:-1}
+provenance "$OUT/machine-r$FIRST.txt" "before: 20c5843 ($BEFORE, $BEFORE_EX)" \
   "thp: $(cat /sys/kernel/mm/transparent_hugepage/enabled)" \
   "thp defrag: $(cat /sys/kernel/mm/transparent_hugepage/defrag)"
 # Two builds: `--example` with `-p grasp-workbench` would build only the example.
@@ -32,7 +34,7 @@ cargo build --release -p grasp-solvers --example huge_pages
 GB=target/release/graspbench
 EX=target/release/examples/huge_pages
 COMMON=(bench --contacts 4 --grasps 20 --wrenches 100 --format json --solvers socp,ray-shooting,hierarchy)
-for r in $(seq "$ROUNDS"); do
+for r in $(seq "$FIRST" "$ROUNDS"); do
   for m in normal-sum normal-max; do for t in 1e-2 1e-6; do
     "$BEFORE" "${COMMON[@]}" --magnitude $m --tolerance $t > "$OUT/before-$m-$t-r$r.json"
     $GB "${COMMON[@]}" --magnitude $m --tolerance $t > "$OUT/after-$m-$t-r$r.json"
