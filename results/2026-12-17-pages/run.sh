@@ -45,5 +45,6 @@ for r in $(seq "$FIRST" "$ROUNDS"); do
   $EX > "$OUT/memory-after-r$r.csv"
   GLIBC_TUNABLES=glibc.malloc.hugetlb=1 "$BEFORE_EX" > "$OUT/memory-glibc-r$r.csv"
 done
+bash $D/peak_rss.sh "$BEFORE" "$BEFORE_EX"
 python3 $D/summarize.py > $D/tables.md
 cat $D/tables.md
