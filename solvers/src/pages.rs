@@ -42,6 +42,7 @@ pub(crate) const HUGE_PAGE: usize = 2 << 20;
 pub(crate) const MIN_BYTES: usize = HUGE_PAGE / 2;
 
 /// The smallest page, to which a mapping's length is rounded.
+#[cfg_attr(not(target_os = "linux"), allow(dead_code))]
 const PAGE: usize = 4096;
 
 /// A fixed-length array of `T` that a large table keeps on huge pages (see the module docs);
