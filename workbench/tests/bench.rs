@@ -289,7 +289,10 @@ fn refine_flag_chooses_the_path_and_every_path_is_certified() {
             ],
             &raw,
         );
-        assert_eq!(summary["reference"]["disagreements"], 0, "{refine}: {summary}");
+        assert_eq!(
+            summary["reference"]["disagreements"], 0,
+            "{refine}: {summary}"
+        );
         assert_eq!(summary["reference"]["failures"], 0, "{refine}: {summary}");
         let h = &summary["solvers"][0];
         assert_eq!(h["solved"], h["cases"], "{refine}: {h}");
@@ -310,7 +313,15 @@ fn refine_flag_chooses_the_path_and_every_path_is_certified() {
     assert_ne!(pivots, facet, "--refine did not change the path");
 
     let out = Command::new(env!("CARGO_BIN_EXE_graspbench"))
-        .args(["bench", "--grasps", "1", "--wrenches", "2", "--solvers", "socp"])
+        .args([
+            "bench",
+            "--grasps",
+            "1",
+            "--wrenches",
+            "2",
+            "--solvers",
+            "socp",
+        ])
         .args(["--refine", "pivots", "--format", "json"])
         .output()
         .unwrap();

@@ -24,52 +24,66 @@ impl Cholesky6 {
     /// `i(i+1)/2 + j`).
     #[inline]
     pub(crate) fn factor_packed(a: &[f64; 21]) -> Option<Cholesky6> {
-        let at = |i: usize, j: usize| a[i * (i + 1) / 2 + j];
-        let mut l = [[0.0; 6]; 6];
-        for j in 0..6 {
-            let mut d = at(j, j);
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0) {
-                return None;
-            }
-            let inv = 1.0 / d.sqrt();
-            l[j][j] = inv;
-            for i in j + 1..6 {
-                let mut s = at(i, j);
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
-            }
-        }
-        Some(Cholesky6 { l })
+        Self::factor_with::<6>(|i, j| a[i * (i + 1) / 2 + j])
     }
 
     /// As [`Cholesky6::factor`], for the leading `n × n` block.
     #[inline]
     pub(crate) fn factor_leading(a: &[[f64; 6]; 6], n: usize) -> Option<Cholesky6> {
-        let mut l = [[0.0; 6]; 6];
-        for j in 0..n {
-            let mut d = a[j][j];
-            for k in 0..j {
-                d -= l[j][k] * l[j][k];
-            }
-            if !(d > 0.0) {
-                return None;
-            }
-            let inv = 1.0 / d.sqrt();
-            l[j][j] = inv;
-            for i in j + 1..n {
-                let mut s = a[i][j];
-                for k in 0..j {
-                    s -= l[i][k] * l[j][k];
-                }
-                l[i][j] = s * inv;
-            }
+        let at = |i: usize, j: usize| a[i][j];
+        match n {
+            1 => Self::factor_with::<1>(at),
+            2 => Self::factor_with::<2>(at),
+            3 => Self::factor_with::<3>(at),
+            4 => Self::factor_with::<4>(at),
+            5 => Self::factor_with::<5>(at),
+            6 => Self::factor_with::<6>(at),
+            _ => None,
         }
-        Some(Cholesky6 { l })
+    }
+
+    /// The factor of the leading `N × N` block of the matrix whose lower triangle `at(i, j ≤ i)`
+    /// gives, column by column, each column a separate instance so that every loop has constant
+    /// bounds and unrolls (the compiler does not unroll the triangular loop nest by itself).
+    #[inline(always)]
+    fn factor_with<const N: usize>(at: impl Fn(usize, usize) -> f64 + Copy) -> Option<Cholesky6> {
+        let mut l = [[0.0; 6]; 6];
+        let done = Self::column::<N, 0>(at, &mut l)
+            && Self::column::<N, 1>(at, &mut l)
+            && Self::column::<N, 2>(at, &mut l)
+            && Self::column::<N, 3>(at, &mut l)
+            && Self::column::<N, 4>(at, &mut l)
+            && Self::column::<N, 5>(at, &mut l);
+        done.then_some(Cholesky6 { l })
+    }
+
+    /// Column `J` of the factor of an `N × N` block (nothing when `J ≥ N`); false when the
+    /// block is not positive definite.
+    #[inline(always)]
+    fn column<const N: usize, const J: usize>(
+        at: impl Fn(usize, usize) -> f64,
+        l: &mut [[f64; 6]; 6],
+    ) -> bool {
+        if J >= N {
+            return true;
+        }
+        let mut d = at(J, J);
+        for k in 0..J {
+            d -= l[J][k] * l[J][k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let inv = 1.0 / d.sqrt();
+        l[J][J] = inv;
+        for i in J + 1..N {
+            let mut s = at(i, J);
+            for k in 0..J {
+                s -= l[i][k] * l[J][k];
+            }
+            l[i][J] = s * inv;
+        }
+        true
     }
 
     /// `b ← L⁻¹ b`.

@@ -928,13 +928,17 @@ fn step_with<const N: usize>(kkt: &Kkt) -> Option<(Wrench, Vector6<f64>)> {
     // Only the first N columns of G are in use.
     let g = &kkt.g;
     let mut a = kkt.a;
-    for gk in &g[..N] {
-        let mut k = 0;
-        for i in 0..6 {
-            for j in 0..=i {
-                a[k] += gk[i] * gk[j];
-                k += 1;
+    // A + Σ_k g_k g_kᵀ entry by entry, each entry's sum in a register (the same additions in the
+    // same order as one rank-one update per group, so the same bits).
+    let mut k = 0;
+    for i in 0..6 {
+        for j in 0..=i {
+            let mut s = a[k];
+            for gk in &g[..N] {
+                s += gk[i] * gk[j];
             }
+            a[k] = s;
+            k += 1;
         }
     }
     let l = Cholesky6::factor_packed(&a)?;
@@ -967,12 +971,13 @@ fn step_with<const N: usize>(kkt: &Kkt) -> Option<(Wrench, Vector6<f64>)> {
         }
     }
     l.backward(&mut du);
-    let (du, dmu) = (Wrench::from(du), Vector6::from(dmu));
-    if du.iter().chain(dmu.iter()).all(|x| x.is_finite()) {
-        Some((du, dmu))
-    } else {
-        None
+    // `x * 0` is 0 for a finite x and NaN otherwise: one branch for all twelve entries.
+    let mut zero = 0.0;
+    for x in du.iter().chain(&dmu[..N]) {
+        zero += x * 0.0;
     }
+    let finite = zero == 0.0;
+    finite.then(|| (Wrench::from(du), Vector6::from(dmu)))
 }
 
 #[cfg(test)]
