@@ -49,7 +49,7 @@ use nalgebra::Vector6;
 
 use super::cholesky6::Cholesky6;
 use crate::model::{Magnitude, Wrench};
-use crate::oracle::{CurvatureForm, SupportOracle};
+use crate::oracle::{CurvatureForm, Region, SupportOracle};
 
 /// Relative width of a kink: closer than this (relative to `‖G_iᵀu‖`) counts as on it.
 pub(crate) const KINK: f64 = 1e-9;
@@ -138,6 +138,10 @@ pub struct Workspace {
     /// Each contact's support value at the last evaluation (for an active contact its smooth
     /// piece's, for a partial one the unclipped rim piece's).
     values: Vec<f64>,
+    /// Each active contact's curvature at the last evaluation, in factored form `(α, region,
+    /// z)` ([`ScaledContact::curvature_form`](crate::oracle::ScaledContact::curvature_form)),
+    /// mapped to wrench space only when a step is taken ([`curvature`]).
+    forms: Vec<(f64, Region, [f64; 4])>,
 }
 
 impl Workspace {
@@ -148,6 +152,7 @@ impl Workspace {
             maximizers: vec![[0.0; 4]; contacts],
             group: vec![usize::MAX; contacts],
             values: vec![0.0; contacts],
+            forms: vec![(0.0, Region::Linear, [0.0; 4]); contacts],
         }
     }
 
@@ -296,7 +301,7 @@ struct Accepted {
 /// The KKT residual and Jacobian at one dual point (filled in place by [`evaluate`]).
 struct Kkt {
     /// `A = Σ_k μ_k Σ_{i∈k} ∇²h_i(u)`, a packed lower triangle (entry `(i, j ≤ i)` at
-    /// `i(i+1)/2 + j`).
+    /// `i(i+1)/2 + j`), filled by [`curvature`] before a step.
     a: [f64; 21],
     /// The columns `g_k = Σ_{i∈k} ∇h_i(u)` of `G`, one per group.
     g: [[f64; 6]; 6],
@@ -481,6 +486,7 @@ pub fn polish<O: SupportOracle + ?Sized>(
             }
             Ended::StepLimit
         } else {
+            curvature(set, &mu, ws, &mut kkt);
             match newton_step(&kkt, groups) {
                 None if kkt.residual <= ACCEPTED => break Ended::Converged,
                 None => Ended::Singular,
@@ -741,6 +747,7 @@ pub fn sensitivity(
     if !(kkt.residual <= 1e-6) {
         return None;
     }
+    curvature(set, &mu, ws, &mut kkt);
     let mut out = Sensitivity {
         mu: std::array::from_fn(|k| mu[k]),
         groups,
@@ -792,8 +799,8 @@ fn assemble(set: &crate::oracle::WrenchSet, mu: &Vector6<f64>, ws: &mut Workspac
 /// once, its exact support value is the smooth piece's value where the contact is active on it
 /// (bit for bit what the oracle computes, see
 /// [`ScaledContact::curvature_form`](crate::oracle::ScaledContact::curvature_form)) and the
-/// oracle's own per-contact support elsewhere, and the curvature goes into a packed triangle. The
-/// evaluation counts as one support-value call of `oracle`. An error at a kink or when an active
+/// oracle's own per-contact support elsewhere, and each active contact's curvature is kept in
+/// factored form for [`curvature`] (which forms `A` only when a step is taken). The evaluation counts as one support-value call of `oracle`. An error at a kink or when an active
 /// contact has gone inactive; for a full contact of a max magnitude, it names the contact.
 #[allow(clippy::too_many_arguments)]
 fn evaluate<O: SupportOracle + ?Sized>(
@@ -809,7 +816,6 @@ fn evaluate<O: SupportOracle + ?Sized>(
     let set = oracle.as_wrench_set().ok_or(None)?;
     let sum = set.magnitude().is_sum();
     let normal = set.magnitude().is_normal();
-    kkt.a = [0.0; 21];
     kkt.g = [[0.0; 6]; 6];
     kkt.r1 = std::array::from_fn(|r| -d[r]);
     kkt.r2 = [0.0; 6];
@@ -874,7 +880,7 @@ fn evaluate<O: SupportOracle + ?Sized>(
             kkt.r1[r] += weight * g;
         }
         kkt.r2[group] += h;
-        c.add_wrench_curvature_packed(alpha, region, &z, weight, &mut kkt.a);
+        ws.forms[i] = (alpha, region, z);
     }
     oracle.note_support_value();
     for k in 0..groups {
@@ -891,6 +897,31 @@ fn evaluate<O: SupportOracle + ?Sized>(
     }
     kkt.merit = u.dot(d) / kkt.support;
     Ok(())
+}
+
+/// `A = Σ_k μ_k Σ_{i∈k} ∇²h_i(u)` into `kkt.a` from the curvatures the last [`evaluate`] kept
+/// (only before a step: most evaluations end the polish or are backtracked from, and need none).
+fn curvature(set: &crate::oracle::WrenchSet, mu: &Vector6<f64>, ws: &Workspace, kkt: &mut Kkt) {
+    kkt.a = [0.0; 21];
+    for ((c, &group), (alpha, region, z)) in set.contacts().iter().zip(&ws.group).zip(&ws.forms) {
+        if group != usize::MAX {
+            add_curvature(c, *alpha, *region, z, mu[group], &mut kkt.a);
+        }
+    }
+}
+
+/// One contact's term of [`curvature`], kept out of line: inlined into the loop it compiles to
+/// about 60% more instructions (callgrind, `results/2026-12-17-newton`).
+#[inline(never)]
+fn add_curvature(
+    c: &crate::oracle::ScaledContact,
+    alpha: f64,
+    region: Region,
+    z: &[f64; 4],
+    weight: f64,
+    a: &mut [f64; 21],
+) {
+    c.add_wrench_curvature_packed(alpha, region, z, weight, a);
 }
 
 #[inline]
