@@ -2,7 +2,7 @@
 # Newton polish before/after (issue 17). `run.sh bench [ROUNDS]`: the judged command, main's
 # graspbench ($MAIN, default /tmp/graspbench-newton-main) and this branch's alternating, per
 # round and setting; medians into out/bench.tsv. `run.sh cg`: callgrind instructions inside
-# `newton::polish` (hierarchy_profile normal-sum/normal-max 1e-6 rs-only, 2000 queries), for
+# `newton::polish` (hierarchy_profile normal-sum 1e-6 rs-only: 2000 ray-shooting queries + the builds' axis shots), for
 # $CG_BEFORE and $CG_AFTER (hierarchy_profile binaries built at main and at this branch).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -33,7 +33,7 @@ bench)
 cg)
   for build in before after; do
     bin=${CG_BEFORE:-/tmp/newton-cg/hp-before}; [ $build = after ] && bin=${CG_AFTER:-$root/target/release/examples/hierarchy_profile}
-    for m in normal-sum normal-max; do
+    for m in normal-sum; do  # normal-max: its build polishes ~16G instructions under valgrind (13 min)
       valgrind --tool=callgrind --dump-instr=no --callgrind-out-file="$out/cg-$build-$m.out" \
         '--toggle-collect=*newton*polish*' "$bin" "$m" 1e-6 - rs-only > /dev/null 2> "$out/cg-$build-$m.err"
       callgrind_annotate --inclusive=yes "$out/cg-$build-$m.out" 2>/dev/null \

@@ -195,4 +195,37 @@ mod tests {
         assert!(Cholesky6::factor_packed(&packed).is_none());
         assert!(Cholesky6::factor_leading(&lower(&bad), 3).is_none());
     }
+
+    /// Every leading size (each its own unrolled instance) solves its block as nalgebra's LU
+    /// does, and a block that is not positive definite in its last column is refused.
+    #[test]
+    fn every_leading_block_solves_like_nalgebra() {
+        let m = Matrix6::from_fn(|r, c| {
+            ((r * 5 + c * 2) % 7) as f64 - 3.0 + if r == c { 8.0 } else { 0.0 }
+        });
+        let a = m * m.transpose();
+        for n in 1..=6 {
+            let block = a.view((0, 0), (n, n)).into_owned();
+            let rhs = nalgebra::DVector::from_fn(n, |i, _| 1.0 - 0.7 * i as f64);
+            let reference = block.clone().lu().solve(&rhs).unwrap();
+            let mut x = [0.0; 6];
+            x[..n].copy_from_slice(rhs.as_slice());
+            Cholesky6::factor_leading(&lower(&a), n)
+                .unwrap()
+                .solve_leading(&mut x, n);
+            for k in 0..n {
+                assert!(
+                    (x[k] - reference[k]).abs() <= 1e-12 * reference.amax(),
+                    "n = {n}"
+                );
+            }
+            let mut bad = a;
+            bad[(n - 1, n - 1)] = -1.0;
+            assert!(
+                Cholesky6::factor_leading(&lower(&bad), n).is_none(),
+                "n = {n}"
+            );
+        }
+        assert!(Cholesky6::factor_leading(&lower(&a), 7).is_none());
+    }
 }
