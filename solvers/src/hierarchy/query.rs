@@ -313,7 +313,7 @@ impl Hierarchy {
         self.finish_location(d, leaf, visited, locator == Locator::Scan)
     }
 
-    /// The seed scan alone ([`Hierarchy::best_seed`]): the best seed leaf for `d` (rounded to
+    /// The seed scan alone (`Hierarchy::best_seed`): the best seed leaf for `d` (rounded to
     /// `f32`), its value `u·d`, and the seeds compared. An observation hook: public only so that
     /// `examples/stages.rs` can time a location's stages as prefixes of the real code.
     pub fn seed_scan(&self, d: &ScaledWrench) -> (u32, f32, u32) {

@@ -103,7 +103,7 @@ pub(crate) struct LeafRecord {
 /// what the query needs.
 ///
 /// The tables a query reads (vertices and forces, the descent's normals, the walk nodes and the
-/// leaf records) are [`PagedVec`]s: on huge pages when large (see [`crate::pages`]). The leaves'
+/// leaf records) are `PagedVec`s: on huge pages when large (see the private module `pages`). The leaves'
 /// contiguous normals are not: the scans read them in order, and a query reads one (the same
 /// normal as its record's, whose line it has loaded already).
 #[derive(Debug, Clone)]
