@@ -53,9 +53,9 @@ if [ "$what" = all ] || [ "$what" = bench ]; then
       mag=${s%:*}; tol=${s#*:}
       f=$out/bench-$mag-$tol-r$r
       load=$(quiet)
-      { echo "load $load at $(date -u +%H:%M:%S)"
-        target/release/graspbench bench --contacts 4 --grasps 20 --wrenches 100 --magnitude "$mag" \
-          --tolerance "$tol" --solvers socp,ray-shooting,hierarchy --format json; } >"$f.json" 2>&1
+      echo "load $load at $(date -u +%H:%M:%S)" >"$f.load"
+      target/release/graspbench bench --contacts 4 --grasps 20 --wrenches 100 --magnitude "$mag" \
+        --tolerance "$tol" --solvers socp,ray-shooting,hierarchy --format json >"$f.json" 2>"$f.stderr"
       echo "$f.json (load $load)"
     done
   done

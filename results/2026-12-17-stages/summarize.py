@@ -144,9 +144,8 @@ def bench(mag, tol, r):
     if not os.path.exists(f):
         return None
     import json
-    lines = open(f).read().split("\n", 1)
-    d = json.loads(lines[1])
-    out = {"load": lines[0].split()[1]}
+    d = json.load(open(f))
+    out = {"load": open(f[:-5] + ".load").readline().split()[1]}
     for sv in d["solvers"]:
         out[sv["solver"]] = (sv["median_us"], sv["p999_us"])
     return out
