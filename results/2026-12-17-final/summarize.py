@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Issue 17's tables from out/ (see run.sh): per run the medians in µs and the ratios the issue is
-judged by, each within one bench run; then the median over rounds of each ratio."""
-import glob, json, os, statistics
-here = os.path.dirname(os.path.abspath(__file__))
+judged by, each within one bench run; then the median over rounds of each ratio.
+`summarize.py [FOLDER]`: the folder whose out/ it reads (default: this script's own; the later
+runs of the same judged command, e.g. results/2026-12-17-fourth, pass theirs)."""
+import glob, json, os, statistics, sys
+here = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.abspath(__file__))
 def get(s, name): return next((x for x in s["solvers"] if x["solver"] == name), None)
 def med(s, name):
     x = get(s, name)

@@ -30,5 +30,5 @@ for r in $(seq "$ROUNDS"); do for m in normal-sum normal-max; do for t in 1e-2 1
   $GB "${COMMON[@]}" --magnitude $m --tolerance $t --order blocked --repeat 3 --reference-every 0 \
     --solvers socp,ray-shooting,ray-shooting-paper,hierarchy > "$OUT/tail-$m-$t-r$r.json"
 done; done; done
-python3 results/2026-12-17-fourth/summarize.py > results/2026-12-17-fourth/tables.md
+python3 results/2026-12-17-final/summarize.py results/2026-12-17-fourth > results/2026-12-17-fourth/tables.md
 cat results/2026-12-17-fourth/tables.md
